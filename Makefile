@@ -1,0 +1,94 @@
+# Top-level build of the hybrid drive: firmware (native and Cortex-M4F), Python venv, tests, demo.
+# Every target sets up what it needs; a fresh clone needs no manual step.
+
+SHELL      := /bin/bash
+PYTHON     ?= python3
+VENV       := .venv
+VPY        := $(VENV)/bin/python
+BUILD      := build
+NATIVE     := $(BUILD)/native
+ARMBUILD   := $(BUILD)/arm
+
+CC         ?= gcc
+ARM_CC     := arm-none-eabi-gcc
+ARM_AR     := arm-none-eabi-ar
+ARM_SIZE   := arm-none-eabi-size
+
+# Warnings are errors everywhere; -ffp-contract=off keeps a*b+c unfused so the
+# native and the Cortex-M4F builds round the same way.
+WARN       := -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes \
+              -Wmissing-prototypes -Wvla -Wcast-qual -Wdouble-promotion -Wundef
+FPFLAGS    := -ffp-contract=off -fno-math-errno
+INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated
+
+CORE_SRCS  := $(sort $(wildcard firmware/core/src/*.c))
+PROTO_SRCS := $(sort $(wildcard firmware/protocol/*.c firmware/protocol/generated/*.c))
+FW_HDRS    := $(sort $(wildcard firmware/core/include/hdc/*.h firmware/protocol/*.h \
+                firmware/protocol/generated/*.h firmware/ports/cffi/*.h))
+LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS)
+
+ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
+              -ffunction-sections -fdata-sections
+
+.PHONY: all native venv test demo firmware-arm bench clean check-no-malloc
+
+all: native venv
+
+native: $(NATIVE)/libhdc_f32.so $(NATIVE)/libhdc_f64.so $(NATIVE)/hdc_f32.cdef $(NATIVE)/hdc_f64.cdef
+
+# The same sources build in float32 (the target's type) and in double (reference).
+$(NATIVE)/libhdc_f32.so: $(LIB_SRCS) $(FW_HDRS) | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared $(INCLUDES) $(LIB_SRCS) -o $@ -lm
+
+$(NATIVE)/libhdc_f64.so: $(LIB_SRCS) $(FW_HDRS) | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared -DHDC_REAL_DOUBLE=1 $(INCLUDES) $(LIB_SRCS) -o $@ -lm
+
+# cffi's cdef is the public API header run through the preprocessor with empty
+# stand-ins for the standard headers (cffi knows their types itself).
+$(NATIVE)/hdc_f32.cdef: $(FW_HDRS) | $(NATIVE)
+	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -DHDC_CDEF=1 \
+	    firmware/ports/cffi/hdc_api.h -o $@
+
+$(NATIVE)/hdc_f64.cdef: $(FW_HDRS) | $(NATIVE)
+	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -DHDC_CDEF=1 \
+	    -DHDC_REAL_DOUBLE=1 firmware/ports/cffi/hdc_api.h -o $@
+
+$(NATIVE) $(ARMBUILD):
+	mkdir -p $@
+
+venv: $(VENV)/.stamp
+
+$(VENV)/.stamp: requirements.lock pyproject.toml
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -q --disable-pip-version-check -r requirements.lock
+	$(VPY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $@
+
+test: native venv check-no-malloc
+	$(VPY) -m pytest -q
+
+# Cortex-M4F cross-compile of the portable code (core + protocol): proves it is portable.
+ARM_CORE_OBJS  := $(patsubst %.c,$(ARMBUILD)/%.o,$(CORE_SRCS))
+ARM_PROTO_OBJS := $(patsubst %.c,$(ARMBUILD)/%.o,$(PROTO_SRCS))
+ARM_OBJS       := $(ARM_CORE_OBJS) $(ARM_PROTO_OBJS)
+
+$(ARMBUILD)/%.o: %.c $(FW_HDRS)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(WARN) $(FPFLAGS) $(ARM_FLAGS) $(INCLUDES) -c $< -o $@
+
+$(ARMBUILD)/libhdc_core.a: $(ARM_OBJS)
+	rm -f $@ && $(ARM_AR) rcs $@ $^
+
+firmware-arm: $(ARMBUILD)/libhdc_core.a
+	@echo "Control core, Cortex-M4F (float32, -O2), code (text) and data size per object:"
+	@$(ARM_SIZE) -t $(ARM_CORE_OBJS)
+	@echo "Protocol (E2E and generated pack/unpack):"
+	@$(ARM_SIZE) -t $(ARM_PROTO_OBJS)
+
+# No dynamic allocation anywhere in the firmware.
+check-no-malloc:
+	@! grep -rnE '\b(malloc|calloc|realloc|free)\s*\(' firmware --include='*.c' --include='*.h' \
+	    || (echo "dynamic allocation found in firmware/" && false)
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,1 @@
+/* Empty stand-in: cffi knows the standard types itself. */
