@@ -1,0 +1,88 @@
+"""The firmware's code rules, checked on the code itself: no recursion (from the compiler's
+call graph), no dynamic allocation, no mutable globals (from the object files' symbols)."""
+from __future__ import annotations
+
+import re
+import subprocess
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+FIRMWARE = REPO / "firmware"
+INCLUDES = ["-I" + str(FIRMWARE / d) for d in ("core/include", "protocol", "protocol/generated", "drive")]
+PORTABLE = sorted(
+    p for p in FIRMWARE.rglob("*.c")
+    if "ports" not in p.relative_to(FIRMWARE).parts
+)
+
+
+@pytest.fixture(scope="module")
+def objects(tmp_path_factory: pytest.TempPathFactory) -> list[tuple[Path, Path, Path]]:
+    out = tmp_path_factory.mktemp("fwobj")
+    built = []
+    for src in PORTABLE:
+        obj = out / (src.stem + ".o")
+        subprocess.run(["gcc", "-std=c99", "-O1", "-fcallgraph-info", *INCLUDES, "-c", str(src),
+                        "-o", str(obj)], check=True, cwd=out)
+        built.append((src, obj, obj.with_suffix(".ci")))
+    return built
+
+
+def test_there_is_portable_firmware_to_check() -> None:
+    names = {p.name for p in PORTABLE}
+    assert {"controller.c", "sliding_mode.c", "deadbeat_force.c"} <= names
+
+
+def test_no_recursion_in_the_call_graph(objects) -> None:
+    edges: dict[str, set[str]] = defaultdict(set)
+    pat = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+    for _, _, ci in objects:
+        for src, dst in pat.findall(ci.read_text()):
+            # static functions are named file:function; extern ones by their name alone
+            edges[src].add(dst)
+    # iterative DFS with colours: grey on the stack, black done
+    colour: dict[str, int] = {}
+    cycles = []
+    for root in list(edges):
+        if colour.get(root):
+            continue
+        stack = [(root, iter(sorted(edges[root])))]
+        colour[root] = 1
+        path = [root]
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                colour[node] = 2
+                stack.pop()
+                path.pop()
+                continue
+            if colour.get(nxt) == 1:
+                cycles.append(path[path.index(nxt):] + [nxt])
+            elif not colour.get(nxt):
+                colour[nxt] = 1
+                path.append(nxt)
+                stack.append((nxt, iter(sorted(edges.get(nxt, ())))))
+    assert not cycles, f"recursion in firmware: {cycles}"
+    assert sum(len(v) for v in edges.values()) > 50   # the graph was really read
+
+
+def test_no_dynamic_allocation() -> None:
+    pat = re.compile(r"\b(malloc|calloc|realloc|free)\s*\(")
+    hits = [f"{p}:{i}" for p in FIRMWARE.rglob("*.[ch]")
+            for i, line in enumerate(p.read_text().splitlines(), 1) if pat.search(line)]
+    assert not hits
+
+
+def test_no_mutable_globals_in_portable_code(objects) -> None:
+    """State lives in structs passed in: no .data/.bss/common symbols (const tables are fine)."""
+    offenders = []
+    for src, obj, _ in objects:
+        nm = subprocess.run(["nm", str(obj)], check=True, capture_output=True, text=True).stdout
+        for line in nm.splitlines():
+            parts = line.split()
+            if len(parts) == 3 and parts[1] in "DdBbCGgSs":
+                offenders.append(f"{src.relative_to(REPO)}: {parts[2]}")
+    assert not offenders, offenders
