@@ -1,0 +1,197 @@
+/* AUTOSAR E2E profile 2 (see e2e_p02.h). */
+#include "e2e_p02.h"
+
+enum {
+    CRC8H2F_POLY = 0x2F, /* x^8 + x^5 + x^3 + x^2 + x + 1 */
+    CRC8H2F_INIT = 0xFF,
+    CRC8H2F_XOR = 0xFF,
+    COUNTER_MASK = 0x0F
+};
+
+static uint32_t saturating_add(uint32_t a, uint32_t b)
+{
+    return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
+}
+
+static bool config_valid(const hdc_e2e_p02_config_t *config)
+{
+    return config != NULL && config->length >= (uint8_t)HDC_E2E_P02_MIN_LENGTH &&
+           config->length <= (uint8_t)HDC_E2E_P02_MAX_LENGTH && config->max_delta_counter >= 1u &&
+           config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT;
+}
+
+uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
+                        bool is_first_call)
+{
+    /* Bitwise rather than a 256-byte table: at most 9 bytes per frame and a few frames
+     * per millisecond, so the few microseconds saved are not worth a table to verify. */
+    uint8_t crc = is_first_call ? CRC8H2F_INIT : (uint8_t)(start_value ^ CRC8H2F_XOR);
+    size_t i;
+    if (data == NULL) {
+        length = 0u;
+    }
+    for (i = 0u; i < length; ++i) {
+        unsigned bit;
+        crc ^= data[i];
+        for (bit = 0u; bit < 8u; ++bit) {
+            crc = (crc & 0x80u) != 0u ? (uint8_t)((uint8_t)(crc << 1) ^ CRC8H2F_POLY)
+                                      : (uint8_t)(crc << 1);
+        }
+    }
+    return (uint8_t)(crc ^ CRC8H2F_XOR);
+}
+
+hdc_e2e_status_t hdc_e2e_p02_compute_crc(const hdc_e2e_p02_config_t *config,
+                                         const uint8_t *frame, size_t length, uint8_t *crc)
+{
+    uint8_t data_id;
+    uint8_t c;
+    if (!config_valid(config) || frame == NULL || crc == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (length != config->length) {
+        return HDC_E2E_BAD_LENGTH;
+    }
+    /* The index is masked to 0..15, so it is always inside data_id_list. */
+    data_id = config->data_id_list[frame[1] & COUNTER_MASK];
+    /* Profile 2 order: the data bytes after the CRC first, the data ID last. */
+    c = hdc_e2e_crc8h2f(&frame[1], length - 1u, 0u, true);
+    *crc = hdc_e2e_crc8h2f(&data_id, 1u, c, false);
+    return HDC_E2E_OK;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_tx_init(hdc_e2e_p02_tx_state_t *state)
+{
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    state->counter = 0u;
+    return HDC_E2E_OK;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
+                                     hdc_e2e_p02_tx_state_t *state, uint8_t *frame,
+                                     size_t length)
+{
+    uint8_t crc = 0u;
+    uint8_t old_byte1;
+    hdc_e2e_status_t status;
+    if (state == NULL || frame == NULL || !config_valid(config)) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (length != config->length) {
+        return HDC_E2E_BAD_LENGTH;
+    }
+    old_byte1 = frame[1];
+    frame[1] = (uint8_t)((frame[1] & (uint8_t)~COUNTER_MASK) | (state->counter & COUNTER_MASK));
+    status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
+    if (status != HDC_E2E_OK) {
+        /* Cannot happen after the checks above; kept so a future check cannot leave a
+         * half-protected frame behind. */
+        frame[1] = old_byte1;
+        return status;
+    }
+    frame[0] = crc;
+    state->counter = (uint8_t)((state->counter + 1u) & COUNTER_MASK);
+    return HDC_E2E_OK;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_rx_init(hdc_e2e_p02_rx_state_t *state)
+{
+    size_t i;
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    state->last_counter = 0u;
+    state->synced = false;
+    state->last_status = HDC_E2E_NO_NEW_DATA;
+    state->error_count = 0u;
+    state->lost_count = 0u;
+    for (i = 0u; i < (size_t)HDC_E2E_STATUS_COUNT; ++i) {
+        state->status_count[i] = 0u;
+    }
+    return HDC_E2E_OK;
+}
+
+static bool status_is_error(hdc_e2e_status_t status)
+{
+    return status == HDC_E2E_WRONG_CRC || status == HDC_E2E_REPEATED ||
+           status == HDC_E2E_WRONG_SEQUENCE || status == HDC_E2E_BAD_LENGTH ||
+           status == HDC_E2E_BAD_ARGUMENT;
+}
+
+static hdc_e2e_status_t record(hdc_e2e_p02_rx_state_t *state, hdc_e2e_status_t status)
+{
+    /* The enum is a closed set, but the index is still checked: the state may come
+     * from memory that was corrupted or never initialised. */
+    if ((unsigned)status < (unsigned)HDC_E2E_STATUS_COUNT) {
+        state->status_count[status] = saturating_add(state->status_count[status], 1u);
+    }
+    if (status_is_error(status)) {
+        state->error_count = saturating_add(state->error_count, 1u);
+    }
+    state->last_status = status;
+    return status;
+}
+
+static hdc_e2e_status_t sequence_status(const hdc_e2e_p02_config_t *config,
+                                        hdc_e2e_p02_rx_state_t *state, uint8_t counter)
+{
+    /* Counter step modulo 16: 0 = the same frame again, 1 = the next one. */
+    uint8_t delta = (uint8_t)((uint8_t)(counter - state->last_counter) & COUNTER_MASK);
+    if (!state->synced) {
+        state->synced = true;
+        state->last_counter = counter;
+        return HDC_E2E_INITIAL;
+    }
+    if (delta == 0u) {
+        return HDC_E2E_REPEATED;
+    }
+    /* Every other outcome moves the reference: a frame in range is accepted, and a
+     * frame too far ahead re-anchors the stream so one burst of losses costs one
+     * rejected frame, not all the following ones. */
+    state->last_counter = counter;
+    if (delta == 1u) {
+        return HDC_E2E_OK;
+    }
+    if (delta <= config->max_delta_counter) {
+        state->lost_count = saturating_add(state->lost_count, (uint32_t)delta - 1u);
+        return HDC_E2E_OK_SOME_LOST;
+    }
+    return HDC_E2E_WRONG_SEQUENCE;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
+                                   hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                   size_t length)
+{
+    uint8_t crc = 0u;
+    hdc_e2e_status_t status;
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (frame == NULL || !config_valid(config)) {
+        return record(state, HDC_E2E_BAD_ARGUMENT);
+    }
+    status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
+    if (status != HDC_E2E_OK) {
+        return record(state, status);
+    }
+    if (crc != frame[0]) {
+        return record(state, HDC_E2E_WRONG_CRC);
+    }
+    return record(state, sequence_status(config, state, (uint8_t)(frame[1] & COUNTER_MASK)));
+}
+
+hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state)
+{
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    return record(state, HDC_E2E_NO_NEW_DATA);
+}
+
+bool hdc_e2e_status_usable(hdc_e2e_status_t status)
+{
+    return status == HDC_E2E_OK || status == HDC_E2E_OK_SOME_LOST || status == HDC_E2E_INITIAL;
+}

@@ -1,0 +1,107 @@
+/* AUTOSAR E2E profile 2 for classic CAN frames: CRC-8 (poly 0x2F) in byte 0, 4-bit alive
+ * counter in the low nibble of byte 1, data ID taken from a 16-entry list indexed by the
+ * counter (so a frame is bound both to its message and to its place in the sequence).
+ *
+ * Pure functions over caller-owned state: no globals, no allocation, no recursion. Every
+ * pointer and length is checked; a bad argument gives a status, never a crash.
+ *
+ * This header is also cffi's declaration of the API (see firmware/ports/cffi/hdc_api.h), so
+ * it holds declarations only and its constants are enums, not macros. */
+#ifndef HDC_E2E_P02_H
+#define HDC_E2E_P02_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+enum {
+    /* Number of counter values, and so entries of a data ID list. */
+    HDC_E2E_P02_COUNTER_RANGE = 16,
+    /* Smallest protected frame: CRC byte plus counter byte. */
+    HDC_E2E_P02_MIN_LENGTH = 2,
+    /* Largest protected frame: a classic CAN payload. */
+    HDC_E2E_P02_MAX_LENGTH = 8,
+    /* Largest counter step that can still be told from a repetition. */
+    HDC_E2E_P02_MAX_DELTA_LIMIT = 15
+};
+
+/* Result of a check (and of protect, which only uses OK, BAD_LENGTH and BAD_ARGUMENT).
+ * The values are part of the host interface: host/protocol.py mirrors them. */
+typedef enum hdc_e2e_status {
+    HDC_E2E_OK = 0,             /* CRC good, counter advanced by exactly 1 */
+    HDC_E2E_OK_SOME_LOST = 1,   /* CRC good, counter advanced by 2..max_delta_counter */
+    HDC_E2E_INITIAL = 2,        /* CRC good, first frame since init: counter adopted */
+    HDC_E2E_NO_NEW_DATA = 3,    /* no frame this cycle (also the state before the first check) */
+    HDC_E2E_WRONG_CRC = 4,      /* CRC mismatch: corrupted, wrong data ID or wrong message */
+    HDC_E2E_REPEATED = 5,       /* CRC good, same counter as the last accepted frame */
+    HDC_E2E_WRONG_SEQUENCE = 6, /* CRC good, counter jumped by more than max_delta_counter */
+    HDC_E2E_BAD_LENGTH = 7,     /* frame length differs from the configured length */
+    HDC_E2E_BAD_ARGUMENT = 8,   /* NULL pointer or invalid configuration */
+    HDC_E2E_STATUS_COUNT = 9
+} hdc_e2e_status_t;
+
+/* Static per-message configuration (generated from protocol/hdc.dbc, see hdc_can_e2e.h). */
+typedef struct hdc_e2e_p02_config {
+    uint8_t data_id_list[HDC_E2E_P02_COUNTER_RANGE]; /* data ID used with counter value i */
+    uint8_t length;            /* protected frame length in bytes (= DLC), 2..8 */
+    uint8_t max_delta_counter; /* largest accepted counter step, 1..15 (1: no loss tolerated) */
+} hdc_e2e_p02_config_t;
+
+/* Sender state: the counter value the next protected frame will carry. */
+typedef struct hdc_e2e_p02_tx_state {
+    uint8_t counter;
+} hdc_e2e_p02_tx_state_t;
+
+/* Receiver state of one message stream. Counters saturate instead of wrapping so that a
+ * long-running drive never reports a small error count after many errors. */
+typedef struct hdc_e2e_p02_rx_state {
+    uint8_t last_counter;          /* counter of the last frame that set the reference */
+    bool synced;                   /* false until the first frame with a good CRC */
+    hdc_e2e_status_t last_status;  /* result of the most recent check */
+    uint32_t error_count;          /* frames rejected: WRONG_CRC, REPEATED, WRONG_SEQUENCE,
+                                      BAD_LENGTH, BAD_ARGUMENT */
+    uint32_t lost_count;           /* frames inferred lost from OK_SOME_LOST counter steps */
+    uint32_t status_count[HDC_E2E_STATUS_COUNT]; /* how often each status was returned */
+} hdc_e2e_p02_rx_state_t;
+
+/* AUTOSAR Crc_CalculateCRC8H2F: poly 0x2F, initial 0xFF, final XOR 0xFF, not reflected.
+ * is_first_call starts a new CRC; otherwise start_value is the result of the previous call,
+ * so a CRC over split data equals the CRC over the joined data. NULL data counts as no
+ * bytes. Check value: "123456789" -> 0xDF. */
+uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
+                        bool is_first_call);
+
+/* Profile 2 CRC of a frame: over bytes 1..length-1, then the data ID
+ * config->data_id_list[frame[1] & 0x0F]. Writes *crc and returns HDC_E2E_OK, or returns
+ * BAD_ARGUMENT / BAD_LENGTH and leaves *crc alone. */
+hdc_e2e_status_t hdc_e2e_p02_compute_crc(const hdc_e2e_p02_config_t *config,
+                                         const uint8_t *frame, size_t length, uint8_t *crc);
+
+/* Sets a sender state to counter 0. */
+hdc_e2e_status_t hdc_e2e_p02_tx_init(hdc_e2e_p02_tx_state_t *state);
+
+/* Protects a packed frame in place: writes state->counter into the low nibble of byte 1
+ * (the high nibble is kept), the CRC into byte 0, then advances the counter (mod 16).
+ * On any error the frame and the state are left unchanged. */
+hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
+                                     hdc_e2e_p02_tx_state_t *state, uint8_t *frame,
+                                     size_t length);
+
+/* Resets a receiver state: not synced, all counts 0, last_status NO_NEW_DATA. */
+hdc_e2e_status_t hdc_e2e_p02_rx_init(hdc_e2e_p02_rx_state_t *state);
+
+/* Checks one received frame and updates the state (see the status list above). Only OK,
+ * OK_SOME_LOST and INITIAL move the reference counter forward; WRONG_SEQUENCE re-anchors
+ * it on the received counter so the stream recovers with the next in-order frame; WRONG_CRC,
+ * REPEATED and BAD_LENGTH leave it. A NULL state returns BAD_ARGUMENT and counts nothing. */
+hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
+                                   hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                   size_t length);
+
+/* Records a cycle without a frame for this stream: returns and counts NO_NEW_DATA. */
+hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state);
+
+/* True when the frame that produced this status may be used: OK, OK_SOME_LOST, INITIAL. */
+bool hdc_e2e_status_usable(hdc_e2e_status_t status);
+
+#endif
