@@ -19,13 +19,14 @@ ARM_SIZE   := arm-none-eabi-size
 WARN       := -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes \
               -Wmissing-prototypes -Wvla -Wcast-qual -Wdouble-promotion -Wundef
 FPFLAGS    := -ffp-contract=off -fno-math-errno
-INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated
+INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated -Ifirmware/drive
 
 CORE_SRCS  := $(sort $(wildcard firmware/core/src/*.c))
 PROTO_SRCS := $(sort $(wildcard firmware/protocol/*.c firmware/protocol/generated/*.c))
+DRIVE_SRCS := $(sort $(wildcard firmware/drive/*.c))
 FW_HDRS    := $(sort $(wildcard firmware/core/include/hdc/*.h firmware/protocol/*.h \
-                firmware/protocol/generated/*.h firmware/ports/cffi/*.h))
-LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS)
+                firmware/protocol/generated/*.h firmware/drive/*.h firmware/ports/cffi/*.h))
+LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS)
 
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
@@ -69,7 +70,7 @@ test: native venv check-no-malloc
 
 # Cortex-M4F cross-compile of the portable code (core + protocol): proves it is portable.
 ARM_CORE_OBJS  := $(patsubst %.c,$(ARMBUILD)/%.o,$(CORE_SRCS))
-ARM_PROTO_OBJS := $(patsubst %.c,$(ARMBUILD)/%.o,$(PROTO_SRCS))
+ARM_PROTO_OBJS := $(patsubst %.c,$(ARMBUILD)/%.o,$(PROTO_SRCS) $(DRIVE_SRCS))
 ARM_OBJS       := $(ARM_CORE_OBJS) $(ARM_PROTO_OBJS)
 
 $(ARMBUILD)/%.o: %.c $(FW_HDRS)
@@ -82,7 +83,7 @@ $(ARMBUILD)/libhdc_core.a: $(ARM_OBJS)
 firmware-arm: $(ARMBUILD)/libhdc_core.a
 	@echo "Control core, Cortex-M4F (float32, -O2), code (text) and data size per object:"
 	@$(ARM_SIZE) -t $(ARM_CORE_OBJS)
-	@echo "Protocol (E2E and generated pack/unpack):"
+	@echo "Protocol and drive application (E2E, generated pack/unpack, drive states):"
 	@$(ARM_SIZE) -t $(ARM_PROTO_OBJS)
 
 # No dynamic allocation anywhere in the firmware.

@@ -230,3 +230,23 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
     ctl->flags_seen |= cmd->flags;
     return HDC_OK;
 }
+
+hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd)
+{
+    unsigned i;
+    if (ctl == 0 || cmd == 0) {
+        return HDC_E_NULL;
+    }
+    cmd->flags = 0U;
+    cmd->saturated = 0U;
+    activate_pending_if_due(ctl);
+    for (i = 0U; i < ctl->n_joints; ++i) {
+        cmd->tau[i] = ctl->tau[i];
+        ctl->qd_desired[i] += ctl->qdd_desired[i] * ctl->t_joint;
+    }
+    if (ctl->pending && ctl->pending_ticks > 0U) {
+        ctl->pending_ticks--;
+    }
+    ctl->joint_ticks++;
+    return HDC_OK;
+}

@@ -17,4 +17,7 @@
 #include "hdc_can.h"
 #include "hdc_can_e2e.h"
 
+/* Drive application: states, supervision, frames in and out */
+#include "drive.h"
+
 #endif

@@ -460,14 +460,12 @@ float hdc_can_sync_cycle_decode(uint16_t value)
 
 bool hdc_can_sync_cycle_is_in_range(uint16_t value)
 {
-    (void)value;
-
-    return (true);
+    return (value <= 59999u);
 }
 
 bool hdc_can_sync_cycle_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 65535.0f));
+    return ((value >= 0.0f) && (value <= 59999.0f));
 }
 
 int hdc_can_joint1_meas_pack(
@@ -919,14 +917,12 @@ float hdc_can_torque_cmd_cycle_decode(uint16_t value)
 
 bool hdc_can_torque_cmd_cycle_is_in_range(uint16_t value)
 {
-    (void)value;
-
-    return (true);
+    return (value <= 59999u);
 }
 
 bool hdc_can_torque_cmd_cycle_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 65535.0f));
+    return ((value >= 0.0f) && (value <= 59999.0f));
 }
 
 int16_t hdc_can_torque_cmd_tau1_encode(float value)

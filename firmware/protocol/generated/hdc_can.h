@@ -280,7 +280,7 @@ struct hdc_can_drive_command_t {
 /**
  * Signals in message SYNC.
  *
- * Joint-cycle sync from the cycle master, 1 kHz. The drive answers each SYNC with one TORQUE_CMD.
+ * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles.
  *
  * All signal values are as on the CAN bus.
  */
@@ -304,9 +304,9 @@ struct hdc_can_sync_t {
     uint8_t counter;
 
     /**
-     * Joint-cycle number, +1 per SYNC, wraps 65535 -> 0.
+     * Joint-cycle number, +1 per SYNC, wraps 59999 -> 0 (60000 is a multiple of every supported joint_ratio, so task cycles stay aligned across the wrap).
      *
-     * Range: 0..65535 (0..65535 -)
+     * Range: 0..59999 (0..59999 -)
      * Scale: 1
      * Offset: 0
      */
@@ -316,7 +316,7 @@ struct hdc_can_sync_t {
 /**
  * Signals in message JOINT1_MEAS.
  *
- * Joint 1 measurement, 1 kHz, sent after SYNC.
+ * Joint 1 measurement, 1 kHz, sent before the SYNC that closes its cycle.
  *
  * All signal values are as on the CAN bus.
  */
@@ -361,7 +361,7 @@ struct hdc_can_joint1_meas_t {
 /**
  * Signals in message JOINT2_MEAS.
  *
- * Joint 2 measurement, 1 kHz, sent after SYNC.
+ * Joint 2 measurement, 1 kHz, sent before the SYNC that closes its cycle.
  *
  * All signal values are as on the CAN bus.
  */
@@ -441,7 +441,7 @@ struct hdc_can_torque_cmd_t {
     /**
      * The SYNC cycle number these torques answer.
      *
-     * Range: 0..65535 (0..65535 -)
+     * Range: 0..59999 (0..59999 -)
      * Scale: 1
      * Offset: 0
      */
@@ -469,7 +469,7 @@ struct hdc_can_torque_cmd_t {
 /**
  * Signals in message FORCE_MEAS.
  *
- * End-effector force measurement in the base frame, 100 Hz.
+ * End-effector force measurement in the base frame, 100 Hz: in task cycles, before their SYNC.
  *
  * All signal values are as on the CAN bus.
  */

@@ -96,6 +96,11 @@ hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
 hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
                                const hdc_setpoint *sp, hdc_command *cmd);
 
+/* A joint tick without a usable measurement (lost or rejected frame): time advances exactly
+ * as in step() (delay line, q-dot_d(t), task-tick schedule; a task tick that falls here is
+ * skipped), the last torque is repeated in cmd. The caller bounds how many may follow. */
+hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd);
+
 /* The two halves of a step, public so benchmarks can time each; step() is their composition. */
 void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
                               const hdc_setpoint *sp, uint32_t *flags);

@@ -1,0 +1,456 @@
+#include "drive.h"
+
+#include "hdc_can.h"
+#include "hdc_can_e2e.h"
+
+#define ALL_JOINTS 0x03U
+#define TORQUE_WIRE_LIMIT HDC_R(655.0) /* the TORQUE_CMD signal's range, N m */
+
+static uint32_t sat_inc32(uint32_t v) { return v == 0xFFFFFFFFUL ? v : v + 1U; }
+static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v + 1U); }
+static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
+
+void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits)
+{
+    limits->meas_hold_max = 3U;
+    limits->force_max_age = (uint16_t)(2U * cfg->joint_ratio);
+    limits->setpoint_max_age = (uint16_t)(5U * cfg->joint_ratio);
+    limits->sync_timeout_cycles = 5U;
+}
+
+hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_drive_limits *limits)
+{
+    hdc_status st;
+    unsigned i;
+    if (drive == 0 || cfg == 0 || limits == 0) {
+        return HDC_E_NULL;
+    }
+    st = hdc_config_validate(cfg);
+    if (st != HDC_OK) {
+        return st;
+    }
+    if (hdc_arm_joint_count(&cfg->arm) != 2U) {
+        return HDC_E_ARM; /* the frame set carries two joints */
+    }
+    if ((HDC_SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
+        return HDC_E_JOINT_RATIO; /* task cycles must stay aligned across the SYNC wrap */
+    }
+    for (i = 0U; i < 2U; ++i) {
+        if (cfg->sliding.tau_max[i] > TORQUE_WIRE_LIMIT) {
+            return HDC_E_TORQUE_LIMIT;
+        }
+    }
+    drive->cfg = *cfg;
+    drive->limits = *limits;
+    drive->state = HDC_DRIVE_DISABLED;
+    drive->fault_bits = 0U;
+    for (i = 0U; i < (unsigned)HDC_RX_COUNT; ++i) {
+        (void)hdc_e2e_p02_rx_init(&drive->rx[i]);
+    }
+    (void)hdc_e2e_p02_tx_init(&drive->tx_torque);
+    (void)hdc_e2e_p02_tx_init(&drive->tx_status);
+    for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
+        drive->meas.q[i] = HDC_R(0.0);
+        drive->meas.qd[i] = HDC_R(0.0);
+        drive->last_cmd.tau[i] = HDC_R(0.0);
+    }
+    for (i = 0U; i < (unsigned)HDC_MAX_TASK_DIM; ++i) {
+        drive->meas.force[i] = HDC_R(0.0);
+        drive->setpoint.force[i] = HDC_R(0.0);
+        drive->setpoint.velocity[i] = HDC_R(0.0);
+    }
+    drive->last_cmd.flags = 0U;
+    drive->last_cmd.saturated = 0U;
+    drive->joint_fresh = 0U;
+    drive->force_fresh = false;
+    drive->force_age = 0xFFFFU;
+    drive->setpoint_fresh = false;
+    drive->setpoint_valid = false;
+    drive->setpoint_age = 0xFFFFU;
+    drive->cycle = 0U;
+    drive->cycle_known = false;
+    drive->meas_missing_run = 0xFFFFU;
+    drive->sync_missing_run = 0U;
+    drive->start_requested = false;
+    drive->e2e_errors = 0U;
+    drive->value_rejects = 0U;
+    drive->deadline_misses = 0U;
+    drive->cycles = 0U;
+    drive->joint_tick_time = 0U;
+    drive->tx_head = 0U;
+    drive->tx_len = 0U;
+    drive->tx_overflows = 0U;
+    return HDC_OK;
+}
+
+static void enter_fault(hdc_drive *drive, uint16_t bits)
+{
+    drive->fault_bits = (uint16_t)(drive->fault_bits | bits);
+    if (drive->state != HDC_DRIVE_ESTOP) {
+        drive->state = HDC_DRIVE_FAULT;
+    }
+    drive->start_requested = false;
+}
+
+static void queue(hdc_drive *drive, uint32_t id, const uint8_t *data, uint8_t dlc)
+{
+    hdc_can_frame *f;
+    unsigned i;
+    if (drive->tx_len >= (uint8_t)HDC_DRIVE_TX_QUEUE) {
+        drive->tx_overflows = sat_inc32(drive->tx_overflows);
+        return;
+    }
+    f = &drive->txq[(drive->tx_head + drive->tx_len) % (unsigned)HDC_DRIVE_TX_QUEUE];
+    f->id = id;
+    f->dlc = dlc;
+    for (i = 0U; i < 8U; ++i) {
+        f->data[i] = i < dlc ? data[i] : 0U;
+    }
+    drive->tx_len++;
+}
+
+bool hdc_drive_pop_tx(hdc_drive *drive, hdc_can_frame *frame)
+{
+    if (drive == 0 || frame == 0 || drive->tx_len == 0U) {
+        return false;
+    }
+    *frame = drive->txq[drive->tx_head];
+    drive->tx_head = (uint8_t)((drive->tx_head + 1U) % (unsigned)HDC_DRIVE_TX_QUEUE);
+    drive->tx_len--;
+    return true;
+}
+
+static void send_torque(hdc_drive *drive, const real_t tau[])
+{
+    struct hdc_can_torque_cmd_t msg;
+    uint8_t data[HDC_CAN_TORQUE_CMD_LENGTH];
+    const bool running = drive->state == HDC_DRIVE_RUNNING;
+    (void)hdc_can_torque_cmd_init(&msg);
+    msg.drive_state = (uint8_t)drive->state;
+    msg.cycle = drive->cycle;
+    /* only RUNNING commands torque; the clamp is the wire's range, tau_max is below it */
+    msg.tau1 = hdc_can_torque_cmd_tau1_encode(
+        running ? (float)hdc_clamp(tau[0], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
+    msg.tau2 = hdc_can_torque_cmd_tau2_encode(
+        running ? (float)hdc_clamp(tau[1], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
+    if (hdc_can_torque_cmd_pack(data, &msg, sizeof data) == (int)sizeof data
+        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_TORQUE_CMD), &drive->tx_torque, data,
+                               sizeof data) == HDC_E2E_OK) {
+        queue(drive, HDC_CAN_ID_TORQUE_CMD, data, (uint8_t)sizeof data);
+    }
+}
+
+static void send_status(hdc_drive *drive)
+{
+    struct hdc_can_drive_status_t msg;
+    uint8_t data[HDC_CAN_DRIVE_STATUS_LENGTH];
+    (void)hdc_can_drive_status_init(&msg);
+    msg.drive_state = (uint8_t)drive->state;
+    msg.fault_bits = drive->fault_bits;
+    msg.e2e_errors = sat8(drive->e2e_errors);
+    msg.deadline_misses = sat8(drive->deadline_misses);
+    msg.joint_tick_time = drive->joint_tick_time;
+    if (hdc_can_drive_status_pack(data, &msg, sizeof data) == (int)sizeof data
+        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_DRIVE_STATUS), &drive->tx_status,
+                               data, sizeof data) == HDC_E2E_OK) {
+        queue(drive, HDC_CAN_ID_DRIVE_STATUS, data, (uint8_t)sizeof data);
+    }
+}
+
+/* E2E check of one stream; a frame that fails is counted and not used. */
+static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
+{
+    const hdc_e2e_status_t st = hdc_e2e_p02_check(hdc_can_e2e_config(frame->id),
+                                                  &drive->rx[stream], frame->data, frame->dlc);
+    if (!hdc_e2e_status_usable(st)) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors);
+        return false;
+    }
+    return true;
+}
+
+static void reject_value(hdc_drive *drive)
+{
+    drive->value_rejects = sat_inc32(drive->value_rejects);
+}
+
+static bool streams_fresh(const hdc_drive *drive)
+{
+    return drive->meas_missing_run == 0U && drive->force_age <= drive->limits.force_max_age;
+}
+
+static void run_controller(hdc_drive *drive, bool joints_ok, hdc_command *cmd)
+{
+    if (drive->force_age > drive->limits.force_max_age) {
+        enter_fault(drive, (uint16_t)HDC_FAULT_FORCE_LOST);
+    } else if (drive->setpoint_age > drive->limits.setpoint_max_age) {
+        enter_fault(drive, (uint16_t)HDC_FAULT_SETPOINT_LOST);
+    } else if (joints_ok) {
+        if (hdc_controller_step(&drive->ctl, &drive->meas, &drive->setpoint, cmd) != HDC_OK) {
+            enter_fault(drive, (uint16_t)HDC_FAULT_CONTROLLER);
+        } else if ((cmd->flags & (uint32_t)HDC_FLAG_OUTPUT_NOT_FINITE) != 0U) {
+            enter_fault(drive, (uint16_t)HDC_FAULT_OUTPUT);
+        } else {
+            /* a good cycle */
+        }
+    } else if (drive->meas_missing_run > drive->limits.meas_hold_max) {
+        enter_fault(drive, (uint16_t)HDC_FAULT_MEAS_LOST);
+    } else {
+        (void)hdc_controller_hold(&drive->ctl, cmd); /* bridge a lost frame */
+    }
+}
+
+static void run_cycle(hdc_drive *drive)
+{
+    const bool joints_ok = drive->joint_fresh == ALL_JOINTS;
+    const bool task_cycle = (drive->cycle % drive->cfg.joint_ratio) == 0U;
+    hdc_command cmd;
+    unsigned i;
+
+    for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
+        cmd.tau[i] = HDC_R(0.0);
+    }
+    cmd.flags = 0U;
+    cmd.saturated = 0U;
+    drive->cycles = sat_inc32(drive->cycles);
+    drive->force_age = drive->force_fresh ? (uint16_t)0U : sat_inc16(drive->force_age);
+    drive->setpoint_age = drive->setpoint_fresh ? (uint16_t)0U : sat_inc16(drive->setpoint_age);
+    drive->meas_missing_run = joints_ok ? (uint16_t)0U : sat_inc16(drive->meas_missing_run);
+
+    if (drive->state == HDC_DRIVE_ARMED && drive->start_requested && task_cycle && joints_ok
+        && drive->force_age == 0U && drive->setpoint_valid && drive->setpoint_age == 0U) {
+        /* the controller starts on a task cycle from this cycle's measurement */
+        if (hdc_controller_init(&drive->ctl, &drive->cfg, &drive->meas) == HDC_OK) {
+            drive->state = HDC_DRIVE_RUNNING;
+            drive->start_requested = false;
+        } else {
+            enter_fault(drive, (uint16_t)HDC_FAULT_CONTROLLER);
+        }
+    }
+    if (drive->state == HDC_DRIVE_RUNNING) {
+        run_controller(drive, joints_ok, &cmd);
+    }
+    send_torque(drive, cmd.tau);
+    if (task_cycle) {
+        send_status(drive);
+    }
+    drive->last_cmd = cmd;
+    drive->joint_fresh = 0U;
+    drive->force_fresh = false;
+    drive->setpoint_fresh = false;
+}
+
+static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_drive_command_t msg;
+    if (!accept(drive, HDC_RX_DRIVE_COMMAND, frame)) {
+        return;
+    }
+    if (hdc_can_drive_command_unpack(&msg, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    switch (msg.command) {
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_DISABLE_CHOICE:
+        if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {
+            drive->state = HDC_DRIVE_DISABLED;
+            drive->start_requested = false;
+        }
+        break;
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_ENABLE_CHOICE:
+        /* arming needs a valid, fresh measurement stream */
+        if (drive->state == HDC_DRIVE_DISABLED && streams_fresh(drive)) {
+            drive->state = HDC_DRIVE_ARMED;
+        } else {
+            reject_value(drive);
+        }
+        break;
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_START_CHOICE:
+        if (drive->state == HDC_DRIVE_ARMED) {
+            drive->start_requested = true;
+        } else {
+            reject_value(drive);
+        }
+        break;
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_CLEAR_FAULT_CHOICE:
+        if (drive->state == HDC_DRIVE_FAULT || drive->state == HDC_DRIVE_ESTOP) {
+            drive->state = HDC_DRIVE_DISABLED;
+            drive->fault_bits = 0U;
+        }
+        break;
+    default:
+        reject_value(drive);
+        break;
+    }
+}
+
+static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_sync_t msg;
+    if (!accept(drive, HDC_RX_SYNC, frame)) {
+        return;
+    }
+    if (hdc_can_sync_unpack(&msg, frame->data, frame->dlc) != 0
+        || msg.cycle >= (uint16_t)HDC_SYNC_CYCLE_MODULUS) {
+        reject_value(drive);
+        return;
+    }
+    if (drive->cycle_known) {
+        const uint32_t gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
+                              - (uint32_t)drive->cycle) % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
+        if (gap != 1U) {
+            drive->deadline_misses += gap == 0U ? 1U : gap - 1U; /* SYNCs that never came */
+        }
+    }
+    drive->cycle = msg.cycle;
+    drive->cycle_known = true;
+    drive->sync_missing_run = 0U;
+    run_cycle(drive);
+}
+
+static void on_joint(hdc_drive *drive, unsigned joint, const hdc_can_frame *frame)
+{
+    const hdc_drive_rx_stream stream = joint == 0U ? HDC_RX_JOINT1 : HDC_RX_JOINT2;
+    real_t q, qd;
+    if (!accept(drive, stream, frame)) {
+        return;
+    }
+    if (joint == 0U) {
+        struct hdc_can_joint1_meas_t m;
+        if (hdc_can_joint1_meas_unpack(&m, frame->data, frame->dlc) != 0) {
+            reject_value(drive);
+            return;
+        }
+        q = (real_t)hdc_can_joint1_meas_position_decode(m.position);
+        qd = (real_t)hdc_can_joint1_meas_velocity_decode(m.velocity);
+    } else {
+        struct hdc_can_joint2_meas_t m;
+        if (hdc_can_joint2_meas_unpack(&m, frame->data, frame->dlc) != 0) {
+            reject_value(drive);
+            return;
+        }
+        q = (real_t)hdc_can_joint2_meas_position_decode(m.position);
+        qd = (real_t)hdc_can_joint2_meas_velocity_decode(m.velocity);
+    }
+    if (!hdc_is_finite(q) || !hdc_is_finite(qd)) {
+        reject_value(drive);
+        return;
+    }
+    drive->meas.q[joint] = q;
+    drive->meas.qd[joint] = qd;
+    drive->joint_fresh = (uint8_t)(drive->joint_fresh | (1U << joint));
+}
+
+static void on_force(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_force_meas_t m;
+    real_t fx, fy;
+    if (!accept(drive, HDC_RX_FORCE, frame)) {
+        return;
+    }
+    if (hdc_can_force_meas_unpack(&m, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    fx = (real_t)hdc_can_force_meas_fx_decode(m.fx);
+    fy = (real_t)hdc_can_force_meas_fy_decode(m.fy);
+    if (!hdc_is_finite(fx) || !hdc_is_finite(fy)) {
+        reject_value(drive);
+        return;
+    }
+    drive->meas.force[0] = fx;
+    drive->meas.force[1] = fy;
+    drive->force_fresh = true;
+}
+
+static void on_setpoint(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_task_setpoint_t m;
+    real_t f_d, v_d;
+    unsigned i;
+    if (!accept(drive, HDC_RX_SETPOINT, frame)) {
+        return;
+    }
+    if (hdc_can_task_setpoint_unpack(&m, frame->data, frame->dlc) != 0
+        || m.force_axes != drive->cfg.force_axes) {
+        reject_value(drive); /* a selection change needs a reconfiguration, not a frame */
+        return;
+    }
+    f_d = (real_t)hdc_can_task_setpoint_f_d_decode(m.f_d);
+    v_d = (real_t)hdc_can_task_setpoint_v_d_decode(m.v_d);
+    if (!hdc_is_finite(f_d) || !hdc_is_finite(v_d)) {
+        reject_value(drive);
+        return;
+    }
+    /* the frame carries the task's scalar set-points: F_d for the force-controlled axes,
+     * v_d for the velocity-controlled ones */
+    for (i = 0U; i < hdc_arm_task_dim(&drive->cfg.arm); ++i) {
+        const bool force_axis = (drive->cfg.force_axes & (1U << i)) != 0U;
+        drive->setpoint.force[i] = force_axis ? f_d : HDC_R(0.0);
+        drive->setpoint.velocity[i] = force_axis ? HDC_R(0.0) : v_d;
+    }
+    drive->setpoint_fresh = true;
+    drive->setpoint_valid = true;
+}
+
+void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    if (drive == 0 || frame == 0) {
+        return;
+    }
+    if (frame->dlc > 8U) {
+        reject_value(drive);
+        return;
+    }
+    switch (frame->id) {
+    case HDC_CAN_ID_EMERGENCY_STOP:
+        /* fail safe: stop whatever the frame's E2E status; the check only counts */
+        (void)accept(drive, HDC_RX_EMERGENCY_STOP, frame);
+        drive->state = HDC_DRIVE_ESTOP;
+        drive->fault_bits = (uint16_t)(drive->fault_bits | (uint16_t)HDC_FAULT_ESTOP);
+        drive->start_requested = false;
+        break;
+    case HDC_CAN_ID_DRIVE_COMMAND:
+        on_command(drive, frame);
+        break;
+    case HDC_CAN_ID_SYNC:
+        on_sync(drive, frame);
+        break;
+    case HDC_CAN_ID_JOINT1_MEAS:
+        on_joint(drive, 0U, frame);
+        break;
+    case HDC_CAN_ID_JOINT2_MEAS:
+        on_joint(drive, 1U, frame);
+        break;
+    case HDC_CAN_ID_FORCE_MEAS:
+        on_force(drive, frame);
+        break;
+    case HDC_CAN_ID_TASK_SETPOINT:
+        on_setpoint(drive, frame);
+        break;
+    default:
+        break; /* not ours */
+    }
+}
+
+void hdc_drive_sync_timeout(hdc_drive *drive)
+{
+    static const real_t zero_tau[2] = {HDC_R(0.0), HDC_R(0.0)};
+    if (drive == 0) {
+        return;
+    }
+    drive->sync_missing_run = sat_inc16(drive->sync_missing_run);
+    if (drive->sync_missing_run >= drive->limits.sync_timeout_cycles
+        && (drive->state == HDC_DRIVE_RUNNING || drive->state == HDC_DRIVE_ARMED)) {
+        enter_fault(drive, (uint16_t)HDC_FAULT_SYNC_LOST);
+        send_torque(drive, zero_tau); /* tell the power stage: zero */
+    }
+}
+
+void hdc_drive_report_tick_time(hdc_drive *drive, uint32_t ns)
+{
+    if (drive != 0) {
+        const uint32_t units = ns / 100U;
+        drive->joint_tick_time = units > 0xFFFFU ? (uint16_t)0xFFFFU : (uint16_t)units;
+    }
+}

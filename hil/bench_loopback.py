@@ -1,0 +1,81 @@
+"""The firmware in-process: the drive application (firmware/drive) loaded through cffi,
+attached to its own python-can Bus and serviced by a thread.
+
+It is the loopback target of the bench: the bench's run loop talks only to its own Bus and
+cannot tell this from the firmware running as a separate process on SocketCAN."""
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import can
+
+import drivecore
+
+
+class FirmwareError(RuntimeError):
+    """The firmware refused its configuration; the message carries its reason."""
+
+
+class InProcessDrive:
+    """The drive firmware on a python-can bus, one frame in -> hdc_drive_receive -> frames out."""
+
+    def __init__(self, bus: can.BusABC, cfg: Any, fw: drivecore.Firmware | None = None,
+                 limits: Any = None) -> None:
+        self.fw = fw or drivecore.load("f32")
+        ffi, lib = self.fw.ffi, self.fw.lib
+        self.bus = bus
+        self.drive = ffi.new("hdc_drive *")
+        if limits is None:
+            limits = ffi.new("hdc_drive_limits *")
+            lib.hdc_drive_default_limits(cfg, limits)
+        st = lib.hdc_drive_init(self.drive, cfg, limits)
+        if st != lib.HDC_OK:
+            raise FirmwareError("hdc_drive_init refused the configuration: "
+                                + ffi.string(lib.hdc_status_name(st)).decode())
+        self._rx = ffi.new("hdc_can_frame *")
+        self._tx = ffi.new("hdc_can_frame *")
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._serve, name="firmware", daemon=True)
+        self.lock = threading.Lock()  # held while the firmware handles a frame
+
+    def start(self) -> InProcessDrive:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    def __enter__(self) -> InProcessDrive:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def handle(self, msg: can.Message) -> list[can.Message]:
+        """Give one received frame to the firmware; return the frames it wants sent."""
+        rx, lib = self._rx, self.fw.lib
+        if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id or msg.dlc > 8:
+            return []
+        rx.id = msg.arbitration_id
+        rx.dlc = msg.dlc
+        data = bytes(msg.data)
+        for i in range(8):
+            rx.data[i] = data[i] if i < len(data) else 0
+        out = []
+        with self.lock:
+            lib.hdc_drive_receive(self.drive, rx)
+            while lib.hdc_drive_pop_tx(self.drive, self._tx):
+                out.append(can.Message(arbitration_id=self._tx.id, is_extended_id=False,
+                                       dlc=self._tx.dlc,
+                                       data=bytes(self._tx.data[0:self._tx.dlc])))
+        return out
+
+    def _serve(self) -> None:
+        while not self._stop.is_set():
+            msg = self.bus.recv(timeout=0.05)
+            if msg is None:
+                continue
+            for reply in self.handle(msg):
+                self.bus.send(reply)
