@@ -1,0 +1,75 @@
+"""Figures of merit of a run, with exactly the meanings the paper task specifies (issue 3):
+force and velocity errors sampled at Ts, step overshoot and settling in samples of Ts, torque
+peaks and time in saturation, contact loss, and what the bus carried."""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from host.bus_budget import worst_case_bits
+
+from .bench import RunRecord
+
+FORCE_STEP = (0.4, 1.0, 10.0, 20.0, 1.0)     # t_step, window end, from, to, band (N)
+VELOCITY_STEP = (1.0, 1.5, 0.2, 0.4, 0.02)   # t_step, window end, from, to, band (m/s)
+RMS_WINDOW = (0.1, 1.5)
+BITRATE = 1_000_000
+
+
+def _sampled(rec: RunRecord) -> np.ndarray:
+    """Indices of the records at the task sampling instants k Ts."""
+    ratio = int(round(rec.task_period / rec.joint_period))
+    return np.arange(0, len(rec.t), ratio)
+
+
+def _step_metrics(t: np.ndarray, y: np.ndarray, step: tuple[float, ...],
+                  ts: float) -> dict[str, Any]:
+    t_step, t_end, y0, y1, band = step
+    eps = 1e-9
+    win = (t >= t_step - eps) & (t < t_end - eps)
+    ys = y[win]
+    overshoot = float(np.max((ys - y1) / (y1 - y0)) * 100.0) if ys.size else None
+    outside = np.nonzero(np.abs(ys - y1) > band)[0]
+    if ys.size == 0 or (outside.size and outside[-1] == ys.size - 1):
+        settle = None   # never stays inside the band before the window ends
+    else:
+        settle = int(outside[-1] + 1) if outside.size else 0
+    return {"step_overshoot_pct": overshoot, "settle_samples": settle}
+
+
+def run_metrics(rec: RunRecord) -> dict[str, Any]:
+    idx = _sampled(rec)
+    t = rec.t[idx]
+    ts = rec.task_period
+    eps = 1e-9
+    rms_win = (t >= RMS_WINDOW[0] - eps) & (t <= RMS_WINDOW[1] + eps)
+
+    f_c, f_d = rec.force_normal[idx], rec.force_desired[idx]
+    v, v_d = rec.velocity_tangential[idx], rec.velocity_desired[idx]
+    force = {"rms_error_N": float(np.sqrt(np.mean((f_d - f_c)[rms_win] ** 2)))}
+    force.update(_step_metrics(t, f_c, FORCE_STEP, ts))
+    velocity = {"rms_error_mps": float(np.sqrt(np.mean((v_d - v)[rms_win] ** 2)))}
+    velocity.update(_step_metrics(t, v, VELOCITY_STEP, ts))
+
+    tau = rec.tau_cmd
+    saturated = np.abs(tau) >= rec.torque_limit - 0.02  # one wire LSB (0.02 N m) below
+    torque = {
+        "peak_Nm": [float(x) for x in np.max(np.abs(tau), axis=0)],
+        "saturated_s": [float(x) for x in saturated.sum(axis=0) * rec.joint_period],
+    }
+    bits = sum(worst_case_bits(f.msg.dlc) for f in rec.frames)
+    span = (rec.frames[-1].timestamp - rec.frames[0].timestamp) if len(rec.frames) > 1 else 0.0
+    span = max(span, rec.joint_period)
+    return {
+        "force": force,
+        "velocity": velocity,
+        "torque": torque,
+        "contact_lost_s": float(np.sum(rec.force_normal <= 0.0) * rec.joint_period),
+        "bus": {
+            "frames": len(rec.frames),
+            "e2e_errors": int(rec.bench_e2e_errors + rec.drive_e2e_errors),
+            "load_pct": float(100.0 * bits / (BITRATE * span)),
+        },
+        "stop_reason": rec.stop_reason,
+    }

@@ -1,0 +1,106 @@
+"""The paper's Section 5 experiment end to end: `python -m hil.paper` (what `make demo` runs).
+
+Two runs of hil/scenarios/paper_section5.toml against the firmware over CAN frames: the
+dead-beat laws with Tr = Ts (Figs. 6-8) and the discretised continuous-time laws with
+Tr = 5 ms (Fig. 9). Writes figures, signal records, bus logs, metrics.json and a summary."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import can
+
+import drivecore
+
+from .bench import Bench, BenchTiming, RunRecord
+from .bench_config import RunVariant, firmware_config
+from .bench_loopback import InProcessDrive
+from .figures import force_figure, torque_figure, velocity_figure
+from .metrics import run_metrics
+from .records import save_bus_log, save_signals
+from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+
+VARIANTS = (RunVariant("deadbeat", "deadbeat"), RunVariant("continuous", "continuous", 0.005))
+
+
+def run_loopback(scenario: Scenario, variant: RunVariant, *, precision: str = "f32",
+                 timing: BenchTiming | None = None,
+                 progress: Callable[[float], None] | None = None) -> RunRecord:
+    """One run with the firmware in this process on a python-can virtual bus."""
+    fw = drivecore.load(precision)  # type: ignore[arg-type]
+    cfg = firmware_config(fw, scenario, variant)
+    channel = f"hdc-loopback-{id(cfg)}"
+    with can.Bus(interface="virtual", channel=channel, receive_own_messages=False) as bench_bus, \
+            can.Bus(interface="virtual", channel=channel, receive_own_messages=False) as fw_bus, \
+            InProcessDrive(fw_bus, cfg, fw):
+        return Bench(scenario, bench_bus, timing=timing).run(progress)
+
+
+def _progress(label: str) -> Callable[[float], None]:
+    def show(fraction: float) -> None:
+        bar = "#" * int(fraction * 30)
+        end = "\n" if fraction >= 1.0 else ""
+        print(f"\r  {label:<11} [{bar:<30}] {fraction * 100:5.1f} %", end=end, flush=True)
+    return show
+
+
+def write_outputs(out: Path, records: dict[str, RunRecord]) -> dict[str, dict]:
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = {}
+    for name, rec in records.items():
+        save_signals(rec, out / f"record_{name}.npz", out / f"record_{name}.csv")
+        save_bus_log(rec, out / f"bus_{name}.log")
+        metrics[name] = run_metrics(rec)
+    if "deadbeat" in records:
+        rec = records["deadbeat"]
+        force_figure(rec, out / "fig6_force_deadbeat.png",
+                     "Fig. 6: normal force, discrete-time controller (Tr = 10 ms)")
+        velocity_figure(rec, out / "fig7_velocity_deadbeat.png",
+                        "Fig. 7: tangential velocity, discrete-time controller (Tr = 10 ms)")
+        torque_figure(rec, out / "fig8_torques_deadbeat.png",
+                      "Fig. 8: joint torques, discrete-time controller (Tr = 10 ms)")
+    if "continuous" in records:
+        force_figure(records["continuous"], out / "fig9_force_continuous.png",
+                     "Fig. 9: normal force, continuous-time controller (Tr = 5 ms)")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def summary(metrics: dict[str, dict], records: dict[str, RunRecord]) -> str:
+    lines = []
+    for name, m in metrics.items():
+        f, v, tq = m["force"], m["velocity"], m["torque"]
+        rec = records[name]
+        lines.append(
+            f"{name:>10}: force rms {f['rms_error_N']:.3f} N, overshoot {f['step_overshoot_pct']:.1f} %,"
+            f" settles in {f['settle_samples']} samples | velocity rms {v['rms_error_mps']:.4f} m/s,"
+            f" overshoot {v['step_overshoot_pct']:.1f} %, settles in {v['settle_samples']} samples")
+        lines.append(
+            f"{'':>10}  torque peaks {tq['peak_Nm'][0]:.0f} / {tq['peak_Nm'][1]:.0f} N m, saturated "
+            f"{tq['saturated_s'][0]:.3f} / {tq['saturated_s'][1]:.3f} s | contact lost "
+            f"{m['contact_lost_s']:.3f} s | bus {m['bus']['frames']} frames, {m['bus']['load_pct']:.1f} %"
+            f" load, {m['bus']['e2e_errors']} E2E errors | {rec.stop_reason},"
+            f" {rec.t[-1] / rec.wall_time_s:.1f}x real time")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil.paper", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario TOML")
+    ap.add_argument("--out", type=Path, default=Path("out/paper"), help="output directory")
+    args = ap.parse_args(argv)
+    scenario = load_scenario(args.scenario)
+    print(f"Running {scenario.title or args.scenario} (loopback: firmware in-process, CAN frames "
+          "on a python-can virtual bus)")
+    records = {v.name: run_loopback(scenario, v, progress=_progress(v.name)) for v in VARIANTS}
+    metrics = write_outputs(args.out, records)
+    print(summary(metrics, records))
+    print(f"Figures, records, bus logs and metrics.json in {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
