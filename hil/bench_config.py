@@ -72,7 +72,7 @@ def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVari
     elif kind == "LineSurface":
         cfg.surface.kind = lib.HDC_SURFACE_LINE
         cfg.surface.point[0], cfg.surface.point[1] = surf.point
-        cfg.surface.normal[0], cfg.surface.normal[1] = surf.normal
+        cfg.surface.normal[0], cfg.surface.normal[1] = surf.normal_vector
     else:
         raise BenchConfigError(f"the firmware has no surface model for {kind}")
 
