@@ -4,8 +4,8 @@ bus, the drive on the other, in lockstep.
 Per joint cycle k the bench (playing plant, force sensor, host and cycle master) sends the
 measurements of cycle k (JOINT1/2_MEAS; in task cycles also FORCE_MEAS and TASK_SETPOINT),
 then SYNC(k), waits for the drive's TORQUE_CMD(k), and integrates the plant over one joint
-period with the torque the timing model says is applied (TORQUE_CMD(k) from cycle
-k + torque_delay_cycles). Simulated time only: no wall clock enters the result, so a run is
+period with the torque the timing model says is applied: TORQUE_CMD(k) during cycle k+1
+(the next period), plus BenchTiming.torque_delay_cycles, configurable. Simulated time only: no wall clock enters the result, so a run is
 deterministic and faster than real time. The loop only knows its python-can Bus; whether the
 firmware is in this process or another is not its business.
 
@@ -39,7 +39,10 @@ class BenchError(RuntimeError):
 
 @dataclass(frozen=True)
 class BenchTiming:
-    torque_delay_cycles: int = 1      # TORQUE_CMD(k) is applied from cycle k + this
+    # TORQUE_CMD(k) answers the measurements that close cycle k and drives the plant during
+    # cycle k+1 (the next joint period: the drive's computation takes a small part of it),
+    # plus this many further periods of transport or computation delay.
+    torque_delay_cycles: int = 0
     reply_timeout_s: float = 2.0      # wall-clock wait for one TORQUE_CMD before counting it lost
     heartbeat_lost_cycles: int = 5    # consecutive lost TORQUE_CMDs before the plant is held
     max_preroll_cycles: int = 200     # cycles to get the drive RUNNING before giving up
@@ -202,7 +205,7 @@ class Bench:
         rec = {name: [] for name in ("t", "q", "qdot", "tau_cmd", "tau_applied", "drive_state",
                                      "force_normal", "force_desired", "velocity_tangential",
                                      "velocity_desired", "contact_force", "in_contact", "tip")}
-        delay = deque([np.zeros(2)] * self.timing.torque_delay_cycles)
+        delay = deque([np.zeros(2)] * self.timing.torque_delay_cycles)  # empty: no extra delay
         released = False
         held = False
         lost_run = 0

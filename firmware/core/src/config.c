@@ -5,9 +5,13 @@
  * centripetal term) is removed: c = 0.2 puts the roots of 2z^3 - 2z^2 + cz + c at
  * |z| <= 0.64, a disturbance decays within about 10 samples. */
 #define DEFAULT_FORCE_INTEGRAL_WEIGHT HDC_R(0.2)
-/* Boundary layer phi_i = margin rho_i T_joint / B0_ii: the discrete relay's linear-region gain
- * (rho/phi) T / B stays below 1 while the true inertia is above B0/margin (see README). */
-#define DEFAULT_BOUNDARY_LAYER_MARGIN HDC_R(2.0)
+/* Boundary layer phi_i = margin rho_i T_joint / B0_ii. Inside the layer the joint loop is
+ * sigma_{k+1} = (1 - g) sigma_k with g = (rho/phi) T / B = B0 / (margin B): stable while the
+ * true inertia B > B0 / (2 margin). margin = 1.5 keeps it stable down to B0/3, which covers
+ * the -30 % mass case where B11 falls to about 0.45 B0 late in the paper task; a much wider
+ * layer softens the loop until heavier arms (+30 %, a 2 kg payload) lose the task (measured
+ * by `make robustness`; README, "Boundary layer"). */
+#define DEFAULT_BOUNDARY_LAYER_MARGIN HDC_R(1.5)
 
 void hdc_config_paper_defaults(hdc_config *cfg)
 {
