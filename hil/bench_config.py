@@ -78,7 +78,15 @@ def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVari
 
     cfg.law = lib.HDC_LAW_DEADBEAT if variant.law == "deadbeat" else lib.HDC_LAW_CONTINUOUS
     cfg.curvature_compensation = c.curvature_compensation
+    cfg.joint_rate_mapping = c.joint_rate_mapping
     cfg.force.k_star = c.k_star
+    cfg.force.integral_mode = (lib.HDC_FORCE_INTEGRAL_MODEL_ERROR if c.force_integral_mode ==
+                               "model_error" else lib.HDC_FORCE_INTEGRAL_ERROR)
+    cfg.force_integral_weight = c.force_integral_weight
+    cfg.boundary_layer_margin = c.boundary_layer_margin
+    cfg.continuous_force.m_d = c.continuous_m_d
+    cfg.continuous_force.d_d = c.continuous_d_d
+    cfg.continuous_velocity.k_p = c.continuous_velocity_gain
     if not c.force_integral:
         cfg.force_integral_weight = 0.0
         cfg.continuous_force.k_i = 0.0

@@ -97,6 +97,13 @@ class ControllerSpec:
     nominal_model: Literal["paper", "full"]
     b0_diagonal: tuple[float, float] | None
     nominal_arm: ArmParams
+    boundary_layer_margin: float = 1.5
+    joint_rate_mapping: bool = False
+    force_integral_mode: Literal["model_error", "error"] = "model_error"
+    force_integral_weight: float = 0.2
+    continuous_m_d: float = 4.0
+    continuous_d_d: float = 280.0
+    continuous_velocity_gain: float = 33.0
 
     @property
     def joint_period(self) -> float:
@@ -222,6 +229,13 @@ _CONTROLLER_KEYS = {
     "force_integral": _Key("bool", True),
     "nominal_model": _choice("paper", "full", default="paper"),
     "b0_diagonal": _v(2, 0.0, 1e4, "kg m^2", default=None, lo_open=True, optional=True),
+    "boundary_layer_margin": _f(0.0, 100.0, default=1.5),
+    "joint_rate_mapping": _Key("bool", False),
+    "force_integral_mode": _choice("model_error", "error", default="model_error"),
+    "force_integral_weight": _f(0.0, 2.0, default=0.2),
+    "continuous_m_d": _f(0.0, 1e4, "kg", default=4.0, lo_open=True),
+    "continuous_d_d": _f(0.0, 1e6, "N s/m", default=280.0),
+    "continuous_velocity_gain": _f(0.0, 1e4, "1/s", default=33.0),
 }
 _IMPERFECTION_KEYS = {
     "encoder_counts_per_rev": _Key("int", 0, 0, 2**31),

@@ -49,6 +49,7 @@ void hdc_config_paper_defaults(hdc_config *cfg)
     cfg->force_axes = (uint8_t)(1U << HDC_TASK_AXIS_NORMAL);
     cfg->law = HDC_LAW_DEADBEAT;
     cfg->curvature_compensation = false;
+    cfg->joint_rate_mapping = false;
 
     cfg->force_integral_weight = DEFAULT_FORCE_INTEGRAL_WEIGHT;
     cfg->force.k_star = HDC_R(1.0e4); /* rigid surface: k* = k_s */

@@ -68,6 +68,8 @@ hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
     zero(ctl->a_task, HDC_MAX_TASK_DIM);
     zero(ctl->f_desired_base, HDC_MAX_TASK_DIM);
     zero(ctl->qdd_pending, HDC_MAX_JOINTS);
+    zero(ctl->a_pending, HDC_MAX_TASK_DIM);
+    zero(ctl->a_desired, HDC_MAX_TASK_DIM);
     zero(ctl->qdd_desired, HDC_MAX_JOINTS);
     zero(ctl->sigma, HDC_MAX_JOINTS);
     zero(ctl->u0, HDC_MAX_JOINTS);
@@ -134,6 +136,9 @@ void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
         }
         hdc_task_frame_to_base(&ctl->frame, f_sel, ctl->f_desired_base);
     }
+    for (i = 0U; i < ctl->task_dim; ++i) {
+        ctl->a_pending[i] = ctl->a_task[i];
+    }
     if (hdc_task_to_joint(ctl->n_joints, &ctl->kin, &ctl->frame, ctl->a_task, v_base,
                           cfg->curvature_compensation, &cfg->singularity, ctl->qdd_pending)) {
         *flags |= (uint32_t)HDC_FLAG_SINGULARITY_DAMPED;
@@ -150,6 +155,9 @@ static void activate_pending_if_due(hdc_controller *ctl)
         for (i = 0U; i < ctl->n_joints; ++i) {
             ctl->qdd_desired[i] = ctl->qdd_pending[i];
         }
+        for (i = 0U; i < ctl->task_dim; ++i) {
+            ctl->a_desired[i] = ctl->a_pending[i];
+        }
         ctl->pending = false;
     }
 }
@@ -163,6 +171,21 @@ void hdc_controller_joint_tick(hdc_controller *ctl, const hdc_measurement *meas,
     hdc_mat b_full;
     unsigned i;
 
+    if (cfg->joint_rate_mapping) {
+        /* eq. (9) again with this tick's kinematics: the held task acceleration is realised */
+        hdc_arm_kinematics kin;
+        hdc_task_frame frame;
+        real_t v_base[HDC_MAX_TASK_DIM];
+        hdc_arm_forward(&cfg->arm, meas->q, meas->qd, &kin);
+        hdc_mat_vec(ctl->task_dim, n, &kin.jac, meas->qd, v_base);
+        if (hdc_task_frame_compute(&cfg->surface, kin.tip, &frame) == HDC_OK) {
+            if (hdc_task_to_joint(n, &kin, &frame, ctl->a_desired, v_base,
+                                  cfg->curvature_compensation, &cfg->singularity,
+                                  ctl->qdd_desired)) {
+                cmd->flags |= (uint32_t)HDC_FLAG_SINGULARITY_DAMPED;
+            }
+        }
+    }
     hdc_sliding_surface(n, meas->qd, ctl->qd_desired, ctl->sigma); /* (11) */
     hdc_sliding_switching_term(&cfg->sliding, n, ctl->sigma, us);  /* (16) */
     if (cfg->nominal == HDC_NOMINAL_FULL) {

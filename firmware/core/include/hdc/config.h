@@ -37,6 +37,11 @@ typedef struct {
     uint8_t force_axes;        /* Sigma of eqs. (4)-(5): bit i = task axis i force controlled */
     hdc_task_law law;
     bool curvature_compensation; /* the R-dot r-dot term of eq. (9) */
+    /* Where eq. (9) is evaluated: false (the paper's timing) maps the task acceleration to
+     * q-ddot_d once per task tick, held in joint space; true holds the task acceleration and
+     * re-maps it every joint tick with that tick's J(q), J-dot q-dot and frame, so the arm
+     * realises a held *task* acceleration, which is what the dead-beat designs assume. */
+    bool joint_rate_mapping;
 
     /* Task-space laws */
     real_t force_integral_weight;  /* c = K_f4 Ts^3 used by derive_gains */

@@ -74,11 +74,13 @@ typedef struct {
     real_t f_desired_base[HDC_MAX_TASK_DIM]; /* R^T Sigma F_d, for -J^T F_d in eq. (13) */
 
     /* The delay line of the task output, Tr */
+    real_t a_pending[HDC_MAX_TASK_DIM];
     real_t qdd_pending[HDC_MAX_JOINTS];
     uint16_t pending_ticks;
     bool pending;
 
     /* Joint loop */
+    real_t a_desired[HDC_MAX_TASK_DIM];  /* active task acceleration 1a_d */
     real_t qdd_desired[HDC_MAX_JOINTS];  /* active q-ddot_d */
     real_t qd_desired[HDC_MAX_JOINTS];   /* q-dot_d(t) */
     real_t sigma[HDC_MAX_JOINTS];        /* eq. (11) */
