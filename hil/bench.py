@@ -208,28 +208,29 @@ class Bench:
         delay = deque([np.zeros(2)] * self.timing.torque_delay_cycles)  # empty: no extra delay
         released = False
         held = False
+        drive_lost = False
         lost_run = 0
         stop_reason = "completed"
         reply = {"tau1": 0.0, "tau2": 0.0, "drive_state": RUNNING}
-        last_reply_cycle = True  # the k0 answer was received in the pre-roll
         k0 = self._cycle
         for i in range(n):
             t = i * self.tj
             if i > 0:
                 self._cycle = k0 + i
                 got = self._cycle_io(t, None)
-                last_reply_cycle = got is not None
+                # the emulated power stage keeps the last command over a lost frame
                 if got is not None:
                     reply = got
                     lost_run = 0
                 else:
                     lost_run += 1
-            tau_cmd = np.array([reply["tau1"], reply["tau2"]]) if last_reply_cycle else delay[-1]
+            tau_cmd = np.array([reply["tau1"], reply["tau2"]])
             state = int(reply["drive_state"])
             if state != RUNNING and not held:
                 held = True
                 stop_reason = f"drive left RUNNING for {DRIVE_STATES.get(state, state)} at t = {t:.3f} s"
-            if lost_run > self.timing.heartbeat_lost_cycles and not held:
+            drive_lost = lost_run > self.timing.heartbeat_lost_cycles
+            if drive_lost and not held:
                 held = True
                 stop_reason = (f"drive stopped answering at t = {t:.3f} s "
                                f"({lost_run} TORQUE_CMD lost)")
@@ -254,13 +255,15 @@ class Bench:
             released = released or bool(np.any(tau_applied != 0.0))
             if released and not held:
                 self.plant.step(tau_applied, self.tj)
+            if drive_lost:
+                break   # plant held; nobody to talk to
             if progress is not None and i % 100 == 0:
                 progress(i / n)
         if progress is not None:
             progress(1.0)
-        # leave the drive disabled
-        self._cycle += 1
-        self._cycle_io(task.duration, 0)
+        if not drive_lost:   # leave the drive disabled
+            self._cycle += 1
+            self._cycle_io(task.duration, 0)
         arrays = {k: np.asarray(v) for k, v in rec.items()}
         return RunRecord(
             **arrays, joint_period=self.tj, task_period=self.scenario.controller.Ts,
