@@ -31,7 +31,7 @@ LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS)
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
 
-.PHONY: all native venv test demo firmware-arm bench clean check-no-malloc
+.PHONY: all native venv test demo robustness firmware-arm bench clean check-no-malloc
 
 all: native venv
 
@@ -67,6 +67,22 @@ $(VENV)/.stamp: requirements.lock pyproject.toml
 
 test: native venv check-no-malloc
 	$(VPY) -m pytest -q
+
+# The main job: the paper's Section 5 HIL scenario (loopback: firmware in-process over CAN
+# frames on a python-can virtual bus; no special kernel). Outputs in out/paper/.
+demo: native venv
+	$(VPY) -m hil.paper --out out/paper
+
+# The dead-beat task on plants unlike the nominal model (masses +-30 %, 2 kg payload).
+robustness: native venv
+	$(VPY) -m hil.robustness
+
+# Speed figures, side by side in one run (printed, never asserted).
+bench: native venv $(NATIVE)/core_bench
+	$(VPY) -m hil.benchmark
+
+$(NATIVE)/core_bench: firmware/ports/native/core_bench.c $(CORE_SRCS) $(FW_HDRS) | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 $(INCLUDES) firmware/ports/native/core_bench.c $(CORE_SRCS) -o $@ -lm
 
 # Cortex-M4F cross-compile of the portable code (core + protocol): proves it is portable.
 ARM_CORE_OBJS  := $(patsubst %.c,$(ARMBUILD)/%.o,$(CORE_SRCS))

@@ -10,8 +10,8 @@ deterministic and faster than real time. The loop only knows its python-can Bus;
 firmware is in this process or another is not its business.
 
 Before the task the plant is held (brakes on) while the drive is enabled and started; the
-drive becomes RUNNING on a task cycle k0, which is t = 0. The brakes release when the first
-running torque reaches the plant. A drive that stops answering, faults or is emergency
+drive becomes RUNNING on a task cycle k0, which is t = 0, and the brakes release then: from
+that instant the drive alone holds the arm against gravity. A drive that stops answering, faults or is emergency
 stopped gets the plant held again: the bench never integrates an arm with no drive."""
 from __future__ import annotations
 
@@ -206,7 +206,6 @@ class Bench:
                                      "force_normal", "force_desired", "velocity_tangential",
                                      "velocity_desired", "contact_force", "in_contact", "tip")}
         delay = deque([np.zeros(2)] * self.timing.torque_delay_cycles)  # empty: no extra delay
-        released = False
         held = False
         drive_lost = False
         lost_run = 0
@@ -251,9 +250,8 @@ class Bench:
             rec["contact_force"].append(out.contact_force)
             rec["in_contact"].append(out.in_contact)
             rec["tip"].append(out.tip_position)
-            # brakes release with the first running torque at the plant; held again on loss
-            released = released or bool(np.any(tau_applied != 0.0))
-            if released and not held:
+            # brakes released from the cycle the drive reports RUNNING; held again on loss
+            if not held:
                 self.plant.step(tau_applied, self.tj)
             if drive_lost:
                 break   # plant held; nobody to talk to
