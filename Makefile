@@ -35,7 +35,13 @@ ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
 
 all: native venv
 
-native: $(NATIVE)/libhdc_f32.so $(NATIVE)/libhdc_f64.so $(NATIVE)/hdc_f32.cdef $(NATIVE)/hdc_f64.cdef
+native: $(NATIVE)/libhdc_f32.so $(NATIVE)/libhdc_f64.so $(NATIVE)/hdc_f32.cdef $(NATIVE)/hdc_f64.cdef \
+        $(NATIVE)/hdc-drive
+
+# The drive as a Linux process on SocketCAN (firmware/ports/linux), float32 like the target.
+LINUX_SRCS := $(sort $(wildcard firmware/ports/linux/*.c))
+$(NATIVE)/hdc-drive: $(LINUX_SRCS) $(LIB_SRCS) $(FW_HDRS) $(wildcard firmware/ports/linux/*.h) | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) $(LIB_SRCS) -o $@ -lm
 
 # The same sources build in float32 (the target's type) and in double (reference).
 $(NATIVE)/libhdc_f32.so: $(LIB_SRCS) $(FW_HDRS) | $(NATIVE)

@@ -49,6 +49,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     }
     (void)hdc_e2e_p02_tx_init(&drive->tx_torque);
     (void)hdc_e2e_p02_tx_init(&drive->tx_status);
+    (void)hdc_e2e_p02_tx_init(&drive->tx_sync);
     for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
         drive->meas.q[i] = HDC_R(0.0);
         drive->meas.qd[i] = HDC_R(0.0);
@@ -430,6 +431,52 @@ void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
         break;
     default:
         break; /* not ours */
+    }
+}
+
+void hdc_drive_open_cycle(hdc_drive *drive)
+{
+    struct hdc_can_sync_t msg;
+    uint8_t data[HDC_CAN_SYNC_LENGTH];
+    if (drive == 0) {
+        return;
+    }
+    drive->cycle = drive->cycle_known
+                       ? (uint16_t)(((uint32_t)drive->cycle + 1U) % (uint32_t)HDC_SYNC_CYCLE_MODULUS)
+                       : (uint16_t)0U;
+    drive->cycle_known = true;
+    drive->sync_missing_run = 0U;
+    (void)hdc_can_sync_init(&msg);
+    msg.cycle = drive->cycle;
+    if (hdc_can_sync_pack(data, &msg, sizeof data) == (int)sizeof data
+        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_SYNC), &drive->tx_sync, data,
+                               sizeof data) == HDC_E2E_OK) {
+        queue(drive, HDC_CAN_ID_SYNC, data, (uint8_t)sizeof data);
+    }
+}
+
+void hdc_drive_close_cycle(hdc_drive *drive)
+{
+    if (drive != 0 && drive->cycle_known) {
+        if (drive->joint_fresh != ALL_JOINTS) {
+            drive->deadline_misses = sat_inc32(drive->deadline_misses);
+        }
+        run_cycle(drive);
+    }
+}
+
+bool hdc_drive_cycle_complete(const hdc_drive *drive)
+{
+    return drive != 0 && drive->joint_fresh == ALL_JOINTS;
+}
+
+void hdc_drive_shutdown(hdc_drive *drive)
+{
+    static const real_t zero_tau[2] = {HDC_R(0.0), HDC_R(0.0)};
+    if (drive != 0) {
+        drive->state = HDC_DRIVE_DISABLED;
+        drive->start_requested = false;
+        send_torque(drive, zero_tau);
     }
 }
 

@@ -79,6 +79,7 @@ typedef struct {
     hdc_e2e_p02_rx_state_t rx[HDC_RX_COUNT];
     hdc_e2e_p02_tx_state_t tx_torque;
     hdc_e2e_p02_tx_state_t tx_status;
+    hdc_e2e_p02_tx_state_t tx_sync;   /* cycle master mode only */
 
     hdc_measurement meas;      /* latest usable values */
     uint8_t joint_fresh;       /* bit i: joint i measured since the last SYNC */
@@ -119,6 +120,18 @@ void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame);
 
 /* The port calls this once per joint period in which no SYNC arrived (own timer). */
 void hdc_drive_sync_timeout(hdc_drive *drive);
+
+/* Cycle master mode (the drive keeps the time): open the next cycle by queueing SYNC(k+1)
+ * (the plant samples on it); later, when the joint measurements are in or the port's
+ * deadline has come, close it (what receiving SYNC does in follower mode). */
+void hdc_drive_open_cycle(hdc_drive *drive);
+void hdc_drive_close_cycle(hdc_drive *drive);
+
+/* True when every joint measurement of the open cycle has arrived. */
+bool hdc_drive_cycle_complete(const hdc_drive *drive);
+
+/* Orderly stop (SIGTERM, power down): DISABLED, and a TORQUE_CMD of zero queued. */
+void hdc_drive_shutdown(hdc_drive *drive);
 
 /* Next frame to transmit; false when the queue is empty. */
 bool hdc_drive_pop_tx(hdc_drive *drive, hdc_can_frame *frame);

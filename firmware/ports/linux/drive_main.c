@@ -1,0 +1,360 @@
+/* hdc-drive: the drive firmware as a Linux process on a SocketCAN interface.
+ *
+ *   hdc-drive --interface vcan0 [--config FILE] [--mode follow|master] ...
+ *
+ * follow (default): lockstep with a cycle master; SYNC(k) closes cycle k and is answered with
+ *   TORQUE_CMD(k). If no SYNC comes for --sync-watchdog-ms, the drive counts a missed SYNC
+ *   period; sync_timeout_cycles of them fault it to zero torque.
+ * master: the drive keeps the time with absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC):
+ *   at t_k it sends SYNC(k), the plant answers with its measurements, and the cycle closes as
+ *   soon as they are in or at t_k + --deadline-us (a deadline miss: the last torque is
+ *   repeated, as for a lost frame). Timing statistics go to --stats FILE (JSON) at exit.
+ * SIGINT/SIGTERM: the drive is disabled, a zero TORQUE_CMD is sent, the process exits 0. */
+#define _DEFAULT_SOURCE
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "config_file.h"
+#include "drive.h"
+#include "socketcan.h"
+
+#define LATENCY_BIN_US 10U
+#define LATENCY_BINS 10000U /* up to 100 ms */
+
+static volatile sig_atomic_t stop_requested = 0; /* the only global: signal handlers need it */
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+typedef struct {
+    const char *ifname;
+    const char *config_path;
+    const char *stats_path;
+    int master;
+    long sync_watchdog_ms;
+    long deadline_us;
+    long cycles;
+} options;
+
+typedef struct {
+    unsigned long cycles;
+    unsigned long deadline_misses; /* cycle closed at the deadline without all measurements */
+    unsigned long late_wakeups;    /* the timer woke more than half a period late */
+    unsigned long max_wake_late_us;
+    unsigned long latency_max_us;
+    unsigned long latency_count;
+    unsigned long tick_max_ns;
+    unsigned int latency_hist[LATENCY_BINS];
+} timing_stats;
+
+static long long now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+static void sleep_until(long long t_ns)
+{
+    struct timespec ts;
+    ts.tv_sec = (time_t)(t_ns / 1000000000LL);
+    ts.tv_nsec = (long)(t_ns % 1000000000LL);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !stop_requested) {
+    }
+}
+
+static int flush_tx(int fd, hdc_drive *drive)
+{
+    hdc_can_frame f;
+    while (hdc_drive_pop_tx(drive, &f)) {
+        if (hdc_socketcan_write(fd, &f) != 0) {
+            /* a full TX queue on the interface: the frame is lost, the peer's E2E sees it */
+            if (errno != ENOBUFS && errno != EAGAIN) {
+                perror("hdc-drive: write");
+                return -1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* Read and handle frames until t_end_ns (or, with until_complete, until the open cycle has
+ * all its measurements). Returns 1 if a SYNC was handled, 0 otherwise, -1 on error. */
+static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_complete,
+                   timing_stats *st)
+{
+    int got_sync = 0;
+    for (;;) {
+        hdc_can_frame f;
+        struct pollfd p;
+        long long left = t_end_ns - now_ns();
+        int r;
+        if (stop_requested || left <= 0 || (until_complete && hdc_drive_cycle_complete(drive))) {
+            return got_sync;
+        }
+        p.fd = fd;
+        p.events = POLLIN;
+        p.revents = 0;
+        r = poll(&p, 1, (int)((left + 999999LL) / 1000000LL));
+        if (r < 0) {
+            if (errno == EINTR) {
+                continue;
+            }
+            perror("hdc-drive: poll");
+            return -1;
+        }
+        if (r == 0) {
+            continue;
+        }
+        r = hdc_socketcan_read(fd, &f);
+        if (r < 0) {
+            perror("hdc-drive: read");
+            return -1;
+        }
+        if (r == 1) {
+            const long long t0 = now_ns();
+            hdc_drive_receive(drive, &f);
+            if (f.id == 0x080U) {
+                const long long dt = now_ns() - t0;
+                hdc_drive_report_tick_time(drive, (uint32_t)dt);
+                if ((unsigned long)dt > st->tick_max_ns) {
+                    st->tick_max_ns = (unsigned long)dt;
+                }
+                got_sync = 1;
+            }
+            if (flush_tx(fd, drive) != 0) {
+                return -1;
+            }
+        }
+    }
+}
+
+static void record_latency(timing_stats *st, long long ns)
+{
+    const unsigned long us = ns > 0 ? (unsigned long)(ns / 1000LL) : 0UL;
+    const unsigned long bin = us / LATENCY_BIN_US;
+    st->latency_hist[bin < LATENCY_BINS ? bin : LATENCY_BINS - 1U]++;
+    st->latency_count++;
+    if (us > st->latency_max_us) {
+        st->latency_max_us = us;
+    }
+}
+
+static unsigned long percentile_us(const timing_stats *st, double q)
+{
+    unsigned long seen = 0UL;
+    const unsigned long want = (unsigned long)(q * (double)st->latency_count);
+    unsigned i;
+    for (i = 0U; i < LATENCY_BINS; ++i) {
+        seen += st->latency_hist[i];
+        if (seen > want) {
+            return (unsigned long)(i + 1U) * LATENCY_BIN_US;
+        }
+    }
+    return st->latency_max_us;
+}
+
+static void write_stats(const options *o, const timing_stats *st, const hdc_drive *drive)
+{
+    FILE *f;
+    if (o->stats_path == NULL) {
+        return;
+    }
+    f = fopen(o->stats_path, "w");
+    if (f == NULL) {
+        perror("hdc-drive: stats file");
+        return;
+    }
+    fprintf(f, "{\n  \"mode\": \"%s\",\n  \"cycles\": %lu,\n  \"deadline_misses\": %lu,\n"
+               "  \"late_wakeups\": %lu,\n  \"max_wake_late_us\": %lu,\n"
+               "  \"sync_to_torque_us\": {\"p50\": %lu, \"p99\": %lu, \"max\": %lu, \"bin_us\": %u},\n"
+               "  \"tick_max_ns\": %lu,\n  \"e2e_errors\": %lu,\n  \"final_state\": %d,\n"
+               "  \"fault_bits\": %u\n}\n",
+            o->master ? "master" : "follow", st->cycles, st->deadline_misses, st->late_wakeups,
+            st->max_wake_late_us, percentile_us(st, 0.50), percentile_us(st, 0.99),
+            st->latency_max_us, LATENCY_BIN_US, st->tick_max_ns,
+            (unsigned long)drive->e2e_errors, (int)drive->state, (unsigned)drive->fault_bits);
+    fclose(f);
+}
+
+static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *st)
+{
+    const long long watchdog = o->sync_watchdog_ms * 1000000LL;
+    long long last = now_ns();
+    while (!stop_requested) {
+        const int r = service(fd, drive, last + watchdog, 0, st);
+        if (r < 0) {
+            return -1;
+        }
+        if (r == 1) {
+            st->cycles++;
+            last = now_ns();
+            if (o->cycles > 0 && (long)st->cycles >= o->cycles) {
+                break;
+            }
+        } else if (!stop_requested) {
+            hdc_drive_sync_timeout(drive); /* a watchdog period without SYNC */
+            if (flush_tx(fd, drive) != 0) {
+                return -1;
+            }
+            last = now_ns();
+        }
+    }
+    return 0;
+}
+
+static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *st)
+{
+    const long long period = (long long)(hdc_config_joint_period(&drive->cfg) * 1e9f);
+    long long t_k = now_ns() + period;
+    while (!stop_requested && (o->cycles <= 0 || (long)st->cycles < o->cycles)) {
+        long long late, t_sync;
+        sleep_until(t_k);
+        late = now_ns() - t_k;
+        if (late > (long long)st->max_wake_late_us * 1000LL) {
+            st->max_wake_late_us = (unsigned long)(late / 1000LL);
+        }
+        if (late > period / 2) {
+            st->late_wakeups++;
+        }
+        hdc_drive_open_cycle(drive);
+        t_sync = now_ns();
+        if (flush_tx(fd, drive) != 0) {
+            return -1;
+        }
+        if (service(fd, drive, t_k + o->deadline_us * 1000LL, 1, st) < 0) {
+            return -1;
+        }
+        if (!hdc_drive_cycle_complete(drive)) {
+            st->deadline_misses++;
+        }
+        hdc_drive_close_cycle(drive);
+        if (flush_tx(fd, drive) != 0) {
+            return -1;
+        }
+        record_latency(st, now_ns() - t_sync);
+        st->cycles++;
+        /* frames between cycles (commands, set-points), then the next absolute deadline;
+         * a cycle that overran does not shift the grid: its slot is simply lost */
+        if (service(fd, drive, t_k + period - 50000LL, 0, st) < 0) {
+            return -1;
+        }
+        t_k += period;
+        while (t_k < now_ns()) {
+            t_k += period;
+            st->late_wakeups++;
+        }
+    }
+    return 0;
+}
+
+static int parse(int argc, char **argv, options *o)
+{
+    int i;
+    o->ifname = "vcan0";
+    o->config_path = NULL;
+    o->stats_path = NULL;
+    o->master = 0;
+    o->sync_watchdog_ms = 20;
+    o->deadline_us = 800;
+    o->cycles = 0;
+    for (i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            return 1;
+        }
+        if (v == NULL) {
+            fprintf(stderr, "hdc-drive: %s needs a value\n", a);
+            return -1;
+        }
+        if (strcmp(a, "--interface") == 0) {
+            o->ifname = v;
+        } else if (strcmp(a, "--config") == 0) {
+            o->config_path = v;
+        } else if (strcmp(a, "--stats") == 0) {
+            o->stats_path = v;
+        } else if (strcmp(a, "--mode") == 0) {
+            if (strcmp(v, "master") != 0 && strcmp(v, "follow") != 0) {
+                fprintf(stderr, "hdc-drive: --mode is 'follow' or 'master', not '%s'\n", v);
+                return -1;
+            }
+            o->master = strcmp(v, "master") == 0;
+        } else if (strcmp(a, "--sync-watchdog-ms") == 0) {
+            o->sync_watchdog_ms = strtol(v, NULL, 10);
+        } else if (strcmp(a, "--deadline-us") == 0) {
+            o->deadline_us = strtol(v, NULL, 10);
+        } else if (strcmp(a, "--cycles") == 0) {
+            o->cycles = strtol(v, NULL, 10);
+        } else {
+            fprintf(stderr, "hdc-drive: unknown option %s (try --help)\n", a);
+            return -1;
+        }
+        ++i;
+    }
+    if (o->sync_watchdog_ms < 1 || o->deadline_us < 10) {
+        fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 1, --deadline-us >= 10\n");
+        return -1;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static hdc_drive drive;
+    static timing_stats stats;
+    hdc_config cfg;
+    hdc_drive_limits limits;
+    options o;
+    struct sigaction sa;
+    int fd, rc;
+    hdc_status st;
+
+    rc = parse(argc, argv, &o);
+    if (rc != 0) {
+        fprintf(rc > 0 ? stdout : stderr,
+                "usage: hdc-drive [--interface vcan0] [--config FILE] [--mode follow|master]\n"
+                "                 [--sync-watchdog-ms 20] [--deadline-us 800] [--cycles N]\n"
+                "                 [--stats FILE]\n");
+        return rc > 0 ? 0 : 2;
+    }
+    if (o.config_path != NULL) {
+        if (hdc_config_file_load(o.config_path, &cfg) != 0) {
+            return 2;
+        }
+    } else {
+        hdc_config_paper_defaults(&cfg);
+    }
+    hdc_drive_default_limits(&cfg, &limits);
+    st = hdc_drive_init(&drive, &cfg, &limits);
+    if (st != HDC_OK) {
+        fprintf(stderr, "hdc-drive: the drive refused the configuration: %s\n", hdc_status_name(st));
+        return 2;
+    }
+    fd = hdc_socketcan_open(o.ifname);
+    if (fd < 0) {
+        return 2;
+    }
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    fprintf(stderr, "hdc-drive: on %s, %s mode, joint period %.0f us\n", o.ifname,
+            o.master ? "cycle master" : "follower", (double)hdc_config_joint_period(&cfg) * 1e6);
+    rc = o.master ? run_master(fd, &drive, &o, &stats) : run_follow(fd, &drive, &o, &stats);
+    hdc_drive_shutdown(&drive); /* zero torque before leaving */
+    (void)flush_tx(fd, &drive);
+    close(fd);
+    write_stats(&o, &stats, &drive);
+    fprintf(stderr, "hdc-drive: stopped after %lu cycles, zero torque commanded\n", stats.cycles);
+    return rc == 0 ? 0 : 1;
+}
