@@ -5,7 +5,10 @@ Start from the firmware's own paper defaults (so every gain is derived the way t
 derives it), apply the scenario, then re-derive the gains that depend on what changed."""
 from __future__ import annotations
 
+import struct
+import zlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -106,6 +109,17 @@ def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVari
     if st != lib.HDC_OK:
         raise BenchConfigError(f"the firmware refuses this configuration: {_status(fw, st)}")
     return cfg
+
+
+CONFIG_FILE_MAGIC = b"HDCCFG1\0"
+
+
+def write_config_file(fw: drivecore.Firmware, cfg: Any, path: Path) -> Path:
+    """The configuration file the Linux drive process loads (firmware/ports/linux/config_file.c):
+    magic, size, CRC-32, then the hdc_config bytes of this very build."""
+    blob = bytes(fw.ffi.buffer(cfg))
+    path.write_bytes(CONFIG_FILE_MAGIC + struct.pack("<II", len(blob), zlib.crc32(blob)) + blob)
+    return path
 
 
 def _status(fw: drivecore.Firmware, st: int) -> str:

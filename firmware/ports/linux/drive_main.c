@@ -87,19 +87,19 @@ static int flush_tx(int fd, hdc_drive *drive)
     return 0;
 }
 
-/* Read and handle frames until t_end_ns (or, with until_complete, until the open cycle has
- * all its measurements). Returns 1 if a SYNC was handled, 0 otherwise, -1 on error. */
+/* Read and handle frames until t_end_ns, or until the open cycle has all its measurements
+ * (until_complete), or until a SYNC was handled (until_sync: returns 1). 0: time is up or the
+ * wait condition holds; -1 on error. */
 static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_complete,
-                   timing_stats *st)
+                   int until_sync, timing_stats *st)
 {
-    int got_sync = 0;
     for (;;) {
         hdc_can_frame f;
         struct pollfd p;
         long long left = t_end_ns - now_ns();
         int r;
         if (stop_requested || left <= 0 || (until_complete && hdc_drive_cycle_complete(drive))) {
-            return got_sync;
+            return 0;
         }
         p.fd = fd;
         p.events = POLLIN;
@@ -129,10 +129,12 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
                 if ((unsigned long)dt > st->tick_max_ns) {
                     st->tick_max_ns = (unsigned long)dt;
                 }
-                got_sync = 1;
             }
             if (flush_tx(fd, drive) != 0) {
                 return -1;
+            }
+            if (until_sync && f.id == 0x080U) {
+                return 1;
             }
         }
     }
@@ -191,7 +193,7 @@ static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *
     const long long watchdog = o->sync_watchdog_ms * 1000000LL;
     long long last = now_ns();
     while (!stop_requested) {
-        const int r = service(fd, drive, last + watchdog, 0, st);
+        const int r = service(fd, drive, last + watchdog, 0, 1, st);
         if (r < 0) {
             return -1;
         }
@@ -231,7 +233,7 @@ static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *
         if (flush_tx(fd, drive) != 0) {
             return -1;
         }
-        if (service(fd, drive, t_k + o->deadline_us * 1000LL, 1, st) < 0) {
+        if (service(fd, drive, t_k + o->deadline_us * 1000LL, 1, 0, st) < 0) {
             return -1;
         }
         if (!hdc_drive_cycle_complete(drive)) {
@@ -245,7 +247,7 @@ static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *
         st->cycles++;
         /* frames between cycles (commands, set-points), then the next absolute deadline;
          * a cycle that overran does not shift the grid: its slot is simply lost */
-        if (service(fd, drive, t_k + period - 50000LL, 0, st) < 0) {
+        if (service(fd, drive, t_k + period - 50000LL, 0, 0, st) < 0) {
             return -1;
         }
         t_k += period;

@@ -1,0 +1,176 @@
+"""The HIL bench on real virtual CAN: `python -m hil.vcan` (what `make hil-vcan` runs).
+
+The firmware runs as its own process (build/native/hdc-drive) on a SocketCAN interface, the
+bench talks to it through python-can's socketcan interface with the same run loop as the
+loopback bench, and can-utils' `candump -l` records the bus beside them. Writes what
+`make demo` writes, to out/vcan/, plus candump_<run>.log.
+
+Where this machine's kernel has no vcan, the same command re-runs itself inside a VM that has
+(hil/vm.py); pass --here to refuse that, --vm to force it."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+
+import drivecore
+
+from .bench import Bench, BenchTiming, RunRecord
+from .bench_config import RunVariant, firmware_config, write_config_file
+from .paper import VARIANTS, summary, write_outputs
+from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+DRIVE_BINARY = REPO / "build" / "native" / "hdc-drive"
+
+
+def socketcan_available(channel: str) -> bool:
+    """True if this kernel has SocketCAN and `channel` exists."""
+    try:
+        with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+            s.bind((channel,))
+        return True
+    except (OSError, AttributeError):
+        return False
+
+
+class DriveProcess:
+    """build/native/hdc-drive as a child process."""
+
+    def __init__(self, channel: str, config: Path, *, mode: str = "follow",
+                 extra: list[str] | None = None, stats: Path | None = None) -> None:
+        if not DRIVE_BINARY.exists():
+            raise FileNotFoundError(f"{DRIVE_BINARY} is missing: run `make native`")
+        self.argv = [str(DRIVE_BINARY), "--interface", channel, "--config", str(config),
+                     "--mode", mode, *(extra or [])]
+        if stats is not None:
+            self.argv += ["--stats", str(stats)]
+        self.proc: subprocess.Popen[bytes] | None = None
+
+    def __enter__(self) -> DriveProcess:
+        self.proc = subprocess.Popen(self.argv)
+        time.sleep(0.2)   # let it bind before the first frame
+        if self.proc.poll() is not None:
+            raise RuntimeError(f"hdc-drive exited at start with code {self.proc.returncode}")
+        return self
+
+    def kill(self) -> None:
+        assert self.proc is not None
+        self.proc.kill()
+        self.proc.wait()
+
+    def stop(self) -> int:
+        assert self.proc is not None
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        return self.proc.wait()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+class Candump:
+    """can-utils' candump -l on `channel`, writing into `directory`; flushed on SIGINT."""
+
+    def __init__(self, channel: str, directory: Path) -> None:
+        self.channel = channel
+        self.directory = directory
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.path: Path | None = None
+
+    def __enter__(self) -> Candump:
+        before = set(self.directory.glob("candump-*.log"))
+        self.proc = subprocess.Popen(["candump", "-l", self.channel], cwd=self.directory,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        self._before = before
+        time.sleep(0.2)
+        if self.proc.poll() is not None:
+            raise RuntimeError("candump exited: " + self.proc.stderr.read().decode()  # type: ignore[union-attr]
+                               + " (apt-get install can-utils)")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        assert self.proc is not None
+        self.proc.send_signal(signal.SIGINT)
+        self.proc.wait(timeout=5)
+        new = sorted(set(self.directory.glob("candump-*.log")) - self._before)
+        self.path = new[-1] if new else None
+
+
+def run_vcan(scenario: Scenario, variant: RunVariant, channel: str, out: Path,
+             timing: BenchTiming | None = None) -> tuple[RunRecord, Path | None]:
+    """One lockstep run with the firmware process on `channel`, recorded by candump."""
+    out.mkdir(parents=True, exist_ok=True)
+    fw = drivecore.load("f32")
+    cfg_path = write_config_file(fw, firmware_config(fw, scenario, variant),
+                                 out / f"drive_{variant.name}.cfg")
+    with Candump(channel, out) as dump:
+        with can.Bus(interface="socketcan", channel=channel) as bus, \
+                DriveProcess(channel, cfg_path):
+            rec = Bench(scenario, bus, timing=timing).run()
+        time.sleep(0.1)
+    log = None
+    if dump.path is not None:
+        log = dump.path.rename(out / f"candump_{variant.name}.log")
+    return rec, log
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hil.vcan", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
+    ap.add_argument("--out", type=Path, default=Path("out/vcan"))
+    ap.add_argument("--channel", default="vcan0")
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument("--here", action="store_true", help="never boot a VM")
+    where.add_argument("--vm", action="store_true", help="always run inside the VM")
+    ap.add_argument("--pytest", action="store_true",
+                    help="after the runs, also run the vcan test suite (tests/vcan) there")
+    args = ap.parse_args(argv)
+
+    if args.vm or (not args.here and not socketcan_available(args.channel)):
+        from .vm import run_in_vm
+        inner = [sys.executable, "-m", "hil.vcan", "--here", "--scenario", str(args.scenario),
+                 "--out", str(args.out), "--channel", args.channel]
+        if args.pytest:
+            inner.append("--pytest")
+        print(f"{args.channel} is not available here: running inside a VM")
+        return run_in_vm(" ".join(inner), channel=args.channel)
+    if not socketcan_available(args.channel):
+        print(f"hil.vcan: no SocketCAN interface {args.channel!r}. On a Linux machine with vcan: "
+              f"sudo modprobe vcan && sudo ip link add dev {args.channel} type vcan && "
+              f"sudo ip link set up {args.channel}", file=sys.stderr)
+        return 2
+
+    scenario = load_scenario(args.scenario)
+    print(f"Running {scenario.title} over SocketCAN {args.channel}: firmware process "
+          f"{DRIVE_BINARY.name}, bench on python-can socketcan, candump -l recording")
+    records = {}
+    for variant in VARIANTS:
+        rec, log = run_vcan(scenario, variant, args.channel, args.out)
+        records[variant.name] = rec
+        print(f"  {variant.name}: {len(rec.frames)} frames, candump log {log}")
+    metrics = write_outputs(args.out, records)
+    (args.out / "environment.json").write_text(json.dumps(
+        {"uname": " ".join(os.uname()), "python": sys.version.split()[0]}, indent=2) + "\n")
+    print(summary(metrics, records))
+    print(f"Outputs in {args.out}/")
+    if args.pytest:
+        return subprocess.call([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                                "tests/vcan"], env={**os.environ, "HDC_VCAN": args.channel})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
