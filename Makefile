@@ -31,7 +31,7 @@ LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS)
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
 
-.PHONY: all native venv test demo robustness firmware-arm bench clean check-no-malloc
+.PHONY: all native venv test demo robustness hil-vcan vm-deps firmware-arm bench clean check-no-malloc
 
 all: native venv
 
@@ -78,6 +78,27 @@ test: native venv check-no-malloc
 # frames on a python-can virtual bus; no special kernel). Outputs in out/paper/.
 demo: native venv
 	$(VPY) -m hil.paper --out out/paper
+
+# The paper task over real virtual CAN: the firmware as its own process (hdc-drive) on
+# vcan0, the bench on python-can's socketcan, candump -l beside them; then the vcan test
+# suite. Where this kernel has no vcan it all runs inside a VM (hil/vm.py). The host's
+# loopback metrics go in first, for the cross-environment comparison. Outputs: out/vcan/.
+hil-vcan: native venv vm-deps
+	$(VPY) -m hil.paper --out out/vcan/host-loopback
+	HDC_HOST_METRICS=out/vcan/host-loopback/metrics.json $(VPY) -m hil.vcan --out out/vcan --pytest
+
+# What the VM needs, from Debian, when this kernel has no vcan (installed if we are root).
+VM_PACKAGES := qemu-system-x86 linux-image-amd64 busybox-static can-utils
+vm-deps:
+	@if $(VPY) -c 'import sys; from hil.vcan import socketcan_available; sys.exit(0 if socketcan_available("vcan0") else 1)'; then \
+	    command -v candump >/dev/null || { echo "install can-utils (apt-get install can-utils)"; exit 1; }; \
+	elif command -v qemu-system-x86_64 >/dev/null && command -v busybox >/dev/null \
+	     && command -v candump >/dev/null && ls /boot/vmlinuz-* >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ]; then \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(VM_PACKAGES) >/dev/null; \
+	else \
+	    echo "no vcan here and no VM tools: sudo apt-get install $(VM_PACKAGES)"; exit 1; \
+	fi
 
 # The dead-beat task on plants unlike the nominal model (masses +-30 %, 2 kg payload).
 robustness: native venv

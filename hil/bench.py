@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from host.protocol import FrameRejected, Protocol, ProtocolError
+from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
 
 from .contact_plant import ContactPlant
 from .scenario import Scenario
@@ -104,6 +104,7 @@ class Bench:
         self.bench_e2e_errors = 0
         self.drive_e2e_errors = 0
         self.lost_replies = 0
+        self.lost_heartbeats = 0
         self._cycle = 0           # bench cycle number since the start of the pre-roll
         self._last_status: dict[str, float] = {}
 
@@ -120,15 +121,19 @@ class Bench:
         self.bus.send(msg)
 
     def _await_torque(self, cycle: int) -> dict[str, float] | None:
-        """Frames until TORQUE_CMD(cycle); other frames (status) are recorded on the way."""
+        """Read the drive's answer to SYNC(cycle): TORQUE_CMD(cycle) and, in task cycles, the
+        DRIVE_STATUS heartbeat that follows it, so that the log holds every frame in bus
+        order before the next cycle starts. None if the torque did not come in time."""
+        want_status = cycle % SYNC_MODULUS % self.ratio == 0
+        torque: dict[str, float] | None = None
         deadline = time.monotonic() + self.timing.reply_timeout_s
-        while True:
+        while torque is None or want_status:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                return None
+                break
             msg = self.bus.recv(timeout=remaining)
             if msg is None:
-                return None
+                break
             msg.timestamp = self._stamp()
             self.frames.append(LoggedFrame(msg.timestamp, "rx", msg))
             try:
@@ -141,8 +146,12 @@ class Bench:
             if rx.name == "DRIVE_STATUS":
                 self._last_status = rx.signals
                 self.drive_e2e_errors = int(rx.signals["e2e_errors"])
+                want_status = False
             elif rx.name == "TORQUE_CMD" and int(rx.signals["cycle"]) == cycle % SYNC_MODULUS:
-                return rx.signals
+                torque = rx.signals
+        if want_status and torque is not None:
+            self.lost_heartbeats += 1
+        return torque
 
     # ------------------------------------------------------------- one cycle
     def _cycle_io(self, t_task: float, command: int | None) -> dict[str, float] | None:
@@ -216,7 +225,13 @@ class Bench:
             t = i * self.tj
             if i > 0:
                 self._cycle = k0 + i
-                got = self._cycle_io(t, None)
+                try:
+                    got = self._cycle_io(t, None)
+                except EncodeError as e:
+                    stop_reason = (f"plant left the protocol's range at t = {t:.3f} s (diverged?):"
+                                   f" {e}")
+                    drive_lost = True
+                    break
                 # the emulated power stage keeps the last command over a lost frame
                 if got is not None:
                     reply = got

@@ -10,6 +10,7 @@ Where this machine's kernel has no vcan, the same command re-runs itself inside 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import signal
@@ -20,11 +21,13 @@ import time
 from pathlib import Path
 
 import can
+import numpy as np
 
 import drivecore
 
 from .bench import Bench, BenchTiming, RunRecord
 from .bench_config import RunVariant, firmware_config, write_config_file
+from .metrics import run_metrics
 from .paper import VARIANTS, summary, write_outputs
 from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
@@ -92,7 +95,9 @@ class Candump:
 
     def __enter__(self) -> Candump:
         before = set(self.directory.glob("candump-*.log"))
-        self.proc = subprocess.Popen(["candump", "-l", self.channel], cwd=self.directory,
+        # a large socket buffer (root: SO_RCVBUFFORCE) so a starved candump drops nothing
+        self.proc = subprocess.Popen(["candump", "-l", "-r", "8388608", self.channel],
+                                     cwd=self.directory,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         self._before = before
         time.sleep(0.2)
@@ -127,6 +132,58 @@ def run_vcan(scenario: Scenario, variant: RunVariant, channel: str, out: Path,
     return rec, log
 
 
+def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int | None = None,
+                 deadline_us: int = 900) -> dict:
+    """The paper task in real time: hdc-drive --mode master, RealtimeBench; timing figures
+    from the drive (--stats) and the bench, written to out/timing.json."""
+    from .bench import BenchError
+    from .realtime import RealtimeBench
+    if joint_ratio is not None:
+        scenario = dataclasses.replace(scenario, controller=dataclasses.replace(
+            scenario.controller, joint_ratio=joint_ratio))
+    out.mkdir(parents=True, exist_ok=True)
+    fw = drivecore.load("f32")
+    cfg_path = write_config_file(fw, firmware_config(fw, scenario, VARIANTS[0]),
+                                 out / "drive.cfg")
+    stats = out / "drive_stats.json"
+    # a VM's timer jitter (10-20 ms at p99) would fault a drive holding 3 cycles; bridge more
+    extra = ["--deadline-us", str(deadline_us), "--meas-hold-max", "50"]
+    with can.Bus(interface="socketcan", channel=channel) as bus, \
+            DriveProcess(channel, cfg_path, mode="master", extra=extra, stats=stats):
+        try:
+            result = RealtimeBench(scenario, bus).run(timeout_s=60)
+        except BenchError as e:   # reported, not asserted: this is a fact about the machine
+            result = None
+            failure = str(e)
+    drive = json.loads(stats.read_text())
+    if result is None:
+        figures = {"joint_period_us": scenario.controller.joint_period * 1e6,
+                   "failed": failure, "drive": drive}
+        (out / "timing.json").write_text(json.dumps(figures, indent=2) + "\n")
+        return figures
+    lat = result.sync_to_torque_s * 1e6
+    figures = {
+        "joint_period_us": scenario.controller.joint_period * 1e6,
+        "drive_deadline_misses": drive["deadline_misses"],
+        "drive_late_wakeups": drive["late_wakeups"],
+        "drive_max_wake_late_us": drive["max_wake_late_us"],
+        "drive_sync_to_torque_us": drive["sync_to_torque_us"],
+        "bench_sync_to_torque_us": {
+            "p50": float(np.percentile(lat, 50)) if lat.size else None,
+            "p99": float(np.percentile(lat, 99)) if lat.size else None,
+            "max": float(lat.max()) if lat.size else None},
+        "cycles": drive["cycles"],
+        "plant_lag_max_s": result.plant_lag_max_s,
+        "bench_skipped_syncs": result.skipped_syncs,
+        "stop_reason": result.record.stop_reason,
+        "final_drive_state": drive["final_state"],
+    }
+    if len(result.record.t) > 0:
+        figures["metrics"] = run_metrics(result.record)
+    (out / "timing.json").write_text(json.dumps(figures, indent=2) + "\n")
+    return figures
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hil.vcan", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
@@ -145,8 +202,9 @@ def main(argv: list[str] | None = None) -> int:
                  "--out", str(args.out), "--channel", args.channel]
         if args.pytest:
             inner.append("--pytest")
+        forward = " ".join(f"{k}={os.environ[k]}" for k in ("HDC_HOST_METRICS",) if k in os.environ)
         print(f"{args.channel} is not available here: running inside a VM")
-        return run_in_vm(" ".join(inner), channel=args.channel)
+        return run_in_vm(f"{forward} {' '.join(inner)}".strip(), channel=args.channel)
     if not socketcan_available(args.channel):
         print(f"hil.vcan: no SocketCAN interface {args.channel!r}. On a Linux machine with vcan: "
               f"sudo modprobe vcan && sudo ip link add dev {args.channel} type vcan && "
@@ -162,6 +220,10 @@ def main(argv: list[str] | None = None) -> int:
         records[variant.name] = rec
         print(f"  {variant.name}: {len(rec.frames)} frames, candump log {log}")
     metrics = write_outputs(args.out, records)
+    for ratio, deadline, sub in ((None, 900, "realtime_1kHz"), (1, 9000, "realtime_100Hz")):
+        rt = run_realtime(scenario, args.channel, args.out / sub, ratio, deadline)
+        print(f"  real-time {sub} (drive is cycle master, plant in wall-clock time): "
+              + ", ".join(f"{k} {v}" for k, v in rt.items() if k != "metrics"))
     (args.out / "environment.json").write_text(json.dumps(
         {"uname": " ".join(os.uname()), "python": sys.version.split()[0]}, indent=2) + "\n")
     print(summary(metrics, records))

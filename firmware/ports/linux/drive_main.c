@@ -10,7 +10,7 @@
  *   soon as they are in or at t_k + --deadline-us (a deadline miss: the last torque is
  *   repeated, as for a lost frame). Timing statistics go to --stats FILE (JSON) at exit.
  * SIGINT/SIGTERM: the drive is disabled, a zero TORQUE_CMD is sent, the process exits 0. */
-#define _DEFAULT_SOURCE
+#define _GNU_SOURCE /* ppoll */
 #include <errno.h>
 #include <poll.h>
 #include <signal.h>
@@ -43,6 +43,7 @@ typedef struct {
     long sync_watchdog_ms;
     long deadline_us;
     long cycles;
+    long meas_hold_max; /* -1: the drive's default */
 } options;
 
 typedef struct {
@@ -96,6 +97,7 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
     for (;;) {
         hdc_can_frame f;
         struct pollfd p;
+        struct timespec wait;
         long long left = t_end_ns - now_ns();
         int r;
         if (stop_requested || left <= 0 || (until_complete && hdc_drive_cycle_complete(drive))) {
@@ -104,7 +106,10 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
         p.fd = fd;
         p.events = POLLIN;
         p.revents = 0;
-        r = poll(&p, 1, (int)((left + 999999LL) / 1000000LL));
+        /* ppoll: a nanosecond timeout, so waiting never overshoots the cycle's deadline */
+        wait.tv_sec = (time_t)(left / 1000000000LL);
+        wait.tv_nsec = (long)(left % 1000000000LL);
+        r = ppoll(&p, 1, &wait, NULL);
         if (r < 0) {
             if (errno == EINTR) {
                 continue;
@@ -247,11 +252,13 @@ static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *
         st->cycles++;
         /* frames between cycles (commands, set-points), then the next absolute deadline;
          * a cycle that overran does not shift the grid: its slot is simply lost */
-        if (service(fd, drive, t_k + period - 50000LL, 0, 0, st) < 0) {
+        if (service(fd, drive, t_k + period - period / 20, 0, 0, st) < 0) {
             return -1;
         }
         t_k += period;
-        while (t_k < now_ns()) {
+        /* a cycle that overran by more than half a period gives up its slots; the grid of
+         * absolute deadlines never shifts */
+        while (now_ns() - t_k > period / 2) {
             t_k += period;
             st->late_wakeups++;
         }
@@ -269,6 +276,7 @@ static int parse(int argc, char **argv, options *o)
     o->sync_watchdog_ms = 20;
     o->deadline_us = 800;
     o->cycles = 0;
+    o->meas_hold_max = -1;
     for (i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -297,6 +305,12 @@ static int parse(int argc, char **argv, options *o)
             o->deadline_us = strtol(v, NULL, 10);
         } else if (strcmp(a, "--cycles") == 0) {
             o->cycles = strtol(v, NULL, 10);
+        } else if (strcmp(a, "--meas-hold-max") == 0) {
+            o->meas_hold_max = strtol(v, NULL, 10);
+            if (o->meas_hold_max < 0 || o->meas_hold_max > 1000) {
+                fprintf(stderr, "hdc-drive: --meas-hold-max must be in [0, 1000] cycles\n");
+                return -1;
+            }
         } else {
             fprintf(stderr, "hdc-drive: unknown option %s (try --help)\n", a);
             return -1;
@@ -326,7 +340,7 @@ int main(int argc, char **argv)
         fprintf(rc > 0 ? stdout : stderr,
                 "usage: hdc-drive [--interface vcan0] [--config FILE] [--mode follow|master]\n"
                 "                 [--sync-watchdog-ms 20] [--deadline-us 800] [--cycles N]\n"
-                "                 [--stats FILE]\n");
+                "                 [--stats FILE] [--meas-hold-max 3]\n");
         return rc > 0 ? 0 : 2;
     }
     if (o.config_path != NULL) {
@@ -337,6 +351,9 @@ int main(int argc, char **argv)
         hdc_config_paper_defaults(&cfg);
     }
     hdc_drive_default_limits(&cfg, &limits);
+    if (o.meas_hold_max >= 0) {
+        limits.meas_hold_max = (uint16_t)o.meas_hold_max;
+    }
     st = hdc_drive_init(&drive, &cfg, &limits);
     if (st != HDC_OK) {
         fprintf(stderr, "hdc-drive: the drive refused the configuration: %s\n", hdc_status_name(st));
