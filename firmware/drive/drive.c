@@ -121,6 +121,18 @@ bool hdc_drive_pop_tx(hdc_drive *drive, hdc_can_frame *frame)
     return true;
 }
 
+/* A packed frame (pack_result: the generated *_pack() return, its length or < 0) gets its
+ * E2E counter and CRC and joins the TX queue; a frame that failed to pack is not sent. */
+static void protect_and_queue(hdc_drive *drive, uint32_t id, hdc_e2e_p02_tx_state_t *tx,
+                              uint8_t *data, int pack_result)
+{
+    const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(id);
+    if (e2e != 0 && pack_result == (int)e2e->length
+        && hdc_e2e_p02_protect(e2e, tx, data, e2e->length) == HDC_E2E_OK) {
+        queue(drive, id, data, e2e->length);
+    }
+}
+
 static void send_torque(hdc_drive *drive, const real_t tau[])
 {
     struct hdc_can_torque_cmd_t msg;
@@ -134,11 +146,8 @@ static void send_torque(hdc_drive *drive, const real_t tau[])
         running ? (float)hdc_clamp(tau[0], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
     msg.tau2 = hdc_can_torque_cmd_tau2_encode(
         running ? (float)hdc_clamp(tau[1], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
-    if (hdc_can_torque_cmd_pack(data, &msg, sizeof data) == (int)sizeof data
-        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_TORQUE_CMD), &drive->tx_torque, data,
-                               sizeof data) == HDC_E2E_OK) {
-        queue(drive, HDC_CAN_ID_TORQUE_CMD, data, (uint8_t)sizeof data);
-    }
+    protect_and_queue(drive, HDC_CAN_ID_TORQUE_CMD, &drive->tx_torque, data,
+                      hdc_can_torque_cmd_pack(data, &msg, sizeof data));
 }
 
 static void send_status(hdc_drive *drive)
@@ -151,11 +160,8 @@ static void send_status(hdc_drive *drive)
     msg.e2e_errors = sat8(drive->e2e_errors);
     msg.deadline_misses = sat8(drive->deadline_misses);
     msg.joint_tick_time = drive->joint_tick_time;
-    if (hdc_can_drive_status_pack(data, &msg, sizeof data) == (int)sizeof data
-        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_DRIVE_STATUS), &drive->tx_status,
-                               data, sizeof data) == HDC_E2E_OK) {
-        queue(drive, HDC_CAN_ID_DRIVE_STATUS, data, (uint8_t)sizeof data);
-    }
+    protect_and_queue(drive, HDC_CAN_ID_DRIVE_STATUS, &drive->tx_status, data,
+                      hdc_can_drive_status_pack(data, &msg, sizeof data));
 }
 
 /* E2E check of one stream; a frame that fails is counted and not used. */
@@ -448,11 +454,8 @@ void hdc_drive_open_cycle(hdc_drive *drive)
     drive->sync_missing_run = 0U;
     (void)hdc_can_sync_init(&msg);
     msg.cycle = drive->cycle;
-    if (hdc_can_sync_pack(data, &msg, sizeof data) == (int)sizeof data
-        && hdc_e2e_p02_protect(hdc_can_e2e_config(HDC_CAN_ID_SYNC), &drive->tx_sync, data,
-                               sizeof data) == HDC_E2E_OK) {
-        queue(drive, HDC_CAN_ID_SYNC, data, (uint8_t)sizeof data);
-    }
+    protect_and_queue(drive, HDC_CAN_ID_SYNC, &drive->tx_sync, data,
+                      hdc_can_sync_pack(data, &msg, sizeof data));
 }
 
 void hdc_drive_close_cycle(hdc_drive *drive)

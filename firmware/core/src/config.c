@@ -125,17 +125,6 @@ hdc_status hdc_config_b0_from_model(hdc_config *cfg, const real_t q_ref[])
     return HDC_OK;
 }
 
-static bool all_finite(const real_t *v, unsigned count)
-{
-    unsigned i;
-    for (i = 0U; i < count; ++i) {
-        if (!hdc_is_finite(v[i])) {
-            return false;
-        }
-    }
-    return true;
-}
-
 static hdc_status validate_task_laws(const hdc_config *cfg)
 {
     const real_t fg[] = {cfg->force.kf1, cfg->force.kf2, cfg->force.kf3, cfg->force.kf4,
@@ -147,8 +136,8 @@ static hdc_status validate_task_laws(const hdc_config *cfg)
                          cfg->continuous_force.k_i, cfg->continuous_force.integral_limit,
                          cfg->continuous_velocity.k_p, cfg->continuous_velocity.k_i,
                          cfg->continuous_velocity.integral_limit};
-    if (!all_finite(fg, sizeof fg / sizeof fg[0]) || !all_finite(vg, sizeof vg / sizeof vg[0])
-        || !all_finite(cg, sizeof cg / sizeof cg[0])) {
+    if (!hdc_all_finite(fg, sizeof fg / sizeof fg[0]) || !hdc_all_finite(vg, sizeof vg / sizeof vg[0])
+        || !hdc_all_finite(cg, sizeof cg / sizeof cg[0])) {
         return HDC_E_NOT_FINITE;
     }
     if (cfg->law != HDC_LAW_DEADBEAT && cfg->law != HDC_LAW_CONTINUOUS) {

@@ -14,21 +14,10 @@ static void zero(real_t *v, unsigned count)
     }
 }
 
-static bool finite_all(const real_t *v, unsigned count)
-{
-    unsigned i;
-    for (i = 0U; i < count; ++i) {
-        if (!hdc_is_finite(v[i])) {
-            return false;
-        }
-    }
-    return true;
-}
-
 static bool measurement_finite(const hdc_controller *ctl, const hdc_measurement *m)
 {
-    return finite_all(m->q, ctl->n_joints) && finite_all(m->qd, ctl->n_joints)
-           && finite_all(m->force, ctl->task_dim);
+    return hdc_all_finite(m->q, ctl->n_joints) && hdc_all_finite(m->qd, ctl->n_joints)
+           && hdc_all_finite(m->force, ctl->task_dim);
 }
 
 static void reset_axes(hdc_controller *ctl)
@@ -208,7 +197,7 @@ void hdc_controller_joint_tick(hdc_controller *ctl, const hdc_measurement *meas,
         }
         cmd->saturated = hdc_sliding_torque(&cfg->sliding, n, ctl->u0, us, 0, cmd->tau);
     }
-    if (!finite_all(cmd->tau, n)) {
+    if (!hdc_all_finite(cmd->tau, n)) {
         zero(cmd->tau, n);
         cmd->flags |= (uint32_t)HDC_FLAG_OUTPUT_NOT_FINITE;
     }
@@ -228,8 +217,8 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
     }
     cmd->flags = 0U;
     cmd->saturated = 0U;
-    if (!measurement_finite(ctl, meas) || !finite_all(sp->force, ctl->task_dim)
-        || !finite_all(sp->velocity, ctl->task_dim)) {
+    if (!measurement_finite(ctl, meas) || !hdc_all_finite(sp->force, ctl->task_dim)
+        || !hdc_all_finite(sp->velocity, ctl->task_dim)) {
         for (i = 0U; i < ctl->n_joints; ++i) {
             cmd->tau[i] = HDC_R(0.0);
         }
