@@ -55,5 +55,14 @@ def run_in_vm(command: str, *, channel: str = "vcan0", memory: str = "2G", cpus:
             "--cpus", str(cpus), "--rwdir", str(REPO), "--", inner]
     print(f"hil.vm: booting {Path(kernel).name} under QEMU (TCG, about 30 s) to get {channel}",
           flush=True)
-    return subprocess.run(argv, env={"PATH": env_path, "HOME": "/tmp", "TERM": "dumb",
-                                        "MPLCONFIGDIR": "/tmp/matplotlib"}).returncode
+    # relay the guest's output through a pipe: given our stdout itself, QEMU's console reopens
+    # it and truncates a log file that it was redirected to (what CI does)
+    proc = subprocess.Popen(argv, env={"PATH": env_path, "HOME": "/tmp", "TERM": "dumb",
+                                       "MPLCONFIGDIR": "/tmp/matplotlib"},
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT)
+    assert proc.stdout is not None
+    for line in iter(proc.stdout.readline, b""):
+        sys.stdout.write(line.decode(errors="replace"))
+        sys.stdout.flush()
+    return proc.wait()
