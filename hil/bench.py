@@ -25,7 +25,7 @@ import numpy as np
 
 from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
 
-from .contact_plant import ContactPlant
+from .contact_plant import ContactPlant, SensorReading
 from .scenario import Scenario
 
 DRIVE_STATES = {0: "DISABLED", 1: "ARMED", 2: "RUNNING", 3: "FAULT", 4: "ESTOP"}
@@ -107,6 +107,7 @@ class Bench:
         self.lost_heartbeats = 0
         self._cycle = 0           # bench cycle number since the start of the pre-roll
         self._last_status: dict[str, float] = {}
+        self.measurement: SensorReading | None = None  # the reading sent in the current cycle
 
     # ------------------------------------------------------------------ bus
     def _stamp(self) -> float:
@@ -159,7 +160,8 @@ class Bench:
         self._in_cycle = 0
         k = self._cycle % SYNC_MODULUS
         task = self.scenario.task
-        m = self.plant.measure()
+        # one sensor reading per cycle: what is sent is what is recorded (noise, differencing)
+        m = self.measurement = self.plant.measure()
         if command is not None:
             self._send("DRIVE_COMMAND", {"command": command, "argument": 0})
         if k % self.ratio == 0:
@@ -251,7 +253,8 @@ class Bench:
             delay.append(tau_cmd if not held else np.zeros(2))
             tau_applied = delay.popleft()
             out = self.plant.outputs()
-            m = self.plant.measure()
+            m = self.measurement    # the reading cycle k sent to the drive
+            assert m is not None
             rec["t"].append(t)
             rec["q"].append(out.q)
             rec["qdot"].append(out.qdot)

@@ -17,7 +17,7 @@ import numpy as np
 from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
 
 from .bench import RUNNING, SYNC_MODULUS, BenchError, LoggedFrame, RunRecord
-from .contact_plant import ContactPlant
+from .contact_plant import ContactPlant, SensorReading
 from .scenario import Scenario
 
 
@@ -49,8 +49,7 @@ class RealtimeBench:
     def _send(self, name: str, signals: dict[str, float]) -> None:
         self.bus.send(self.proto.encode(name, signals))
 
-    def _answer(self, k: int, t_task: float, command: int | None) -> None:
-        m = self.plant.measure()
+    def _answer(self, k: int, t_task: float, command: int | None, m: SensorReading) -> None:
         task = self.scenario.task
         if command is not None:
             self._send("DRIVE_COMMAND", {"command": command, "argument": 0})
@@ -120,6 +119,7 @@ class RealtimeBench:
                 continue
             k = int(rx.signals["cycle"])
             syncs += 1
+            m: SensorReading | None = None
             if k0 is not None:
                 i = (k - k0) % SYNC_MODULUS
                 if i > SYNC_MODULUS // 2:
@@ -134,7 +134,7 @@ class RealtimeBench:
                 lag_max = max(lag_max, elapsed - self.plant.time)
                 t = i * self.tj
                 out = self.plant.outputs()
-                m = self.plant.measure()
+                m = self.plant.measure()   # one reading per SYNC: recorded and sent
                 for key, v in (("t", t), ("q", out.q), ("qdot", out.qdot), ("tau_cmd", tau),
                                ("drive_state", state), ("force_normal", m.normal_force),
                                ("force_desired", task.normal_force_at(t)),
@@ -153,7 +153,7 @@ class RealtimeBench:
             sync_time[k] = msg.timestamp
             t_task = 0.0 if k0 is None else ((k - k0) % SYNC_MODULUS) * self.tj
             try:
-                self._answer(k, t_task, command)
+                self._answer(k, t_task, command, m if m is not None else self.plant.measure())
             except EncodeError as e:
                 stop_reason = f"plant left the protocol's range at t = {t_task:.3f} s: {e}"
                 break
