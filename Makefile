@@ -136,3 +136,6 @@ check-no-malloc:
 
 clean:
 	rm -rf $(BUILD)
+
+# The Cortex-M4F proof without a board: QEMU mps2-an386 equivalence image and instruction counts.
+include firmware/ports/mps2_an386/port.mk
