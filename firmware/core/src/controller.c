@@ -137,7 +137,7 @@ void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
     ctl->task_ticks++;
 }
 
-static void activate_pending_if_due(hdc_controller *ctl)
+void hdc_controller_apply_due_output(hdc_controller *ctl)
 {
     unsigned i;
     if (ctl->pending && ctl->pending_ticks == 0U) {
@@ -228,12 +228,12 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
     }
     /* order: a due output first, then a new task tick (its output is due after the delay,
      * at once when the delay is 0), then the joint loop; see the delay-line tests */
-    activate_pending_if_due(ctl);
+    hdc_controller_apply_due_output(ctl);
     if (ctl->joint_ticks % ctl->cfg.joint_ratio == 0U) {
         hdc_controller_task_tick(ctl, meas, sp, &cmd->flags);
         cmd->flags |= (uint32_t)HDC_FLAG_TASK_TICK;
     }
-    activate_pending_if_due(ctl);
+    hdc_controller_apply_due_output(ctl);
     hdc_controller_joint_tick(ctl, meas, cmd);
     if (ctl->pending && ctl->pending_ticks > 0U) {
         ctl->pending_ticks--;
@@ -251,7 +251,7 @@ hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd)
     }
     cmd->flags = 0U;
     cmd->saturated = 0U;
-    activate_pending_if_due(ctl);
+    hdc_controller_apply_due_output(ctl);
     for (i = 0U; i < ctl->n_joints; ++i) {
         cmd->tau[i] = ctl->tau[i];
         ctl->qd_desired[i] += ctl->qdd_desired[i] * ctl->t_joint;

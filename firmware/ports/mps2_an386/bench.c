@@ -217,22 +217,6 @@ static harness_share measure_harness(void)
     return h;
 }
 
-/* A copy of controller.c's static activate_pending_if_due, so that the split replay does
- * what hdc_controller_step does; the bit comparison with step() below proves it. */
-static void activate_pending_if_due(hdc_controller *ctl)
-{
-    unsigned i;
-    if (ctl->pending && ctl->pending_ticks == 0U) {
-        for (i = 0U; i < ctl->n_joints; ++i) {
-            ctl->qdd_desired[i] = ctl->qdd_pending[i];
-        }
-        for (i = 0U; i < ctl->task_dim; ++i) {
-            ctl->a_desired[i] = ctl->a_pending[i];
-        }
-        ctl->pending = false;
-    }
-}
-
 /* Where a task tick's instructions go: its parts timed alone on the state of each task tick
  * of the paper configuration. Each figure includes its wrapper's few argument loads. */
 typedef struct {
@@ -410,7 +394,7 @@ static int bench_config(unsigned c, const harness_share *h, bool breakdown)
         /* hdc_controller_step's sequence (its input checks aside: these inputs are finite) */
         cmd_split.flags = 0U;
         cmd_split.saturated = 0U;
-        activate_pending_if_due(&split);
+        hdc_controller_apply_due_output(&split);
         task_tick = split.joint_ticks % split.cfg.joint_ratio == 0U;
         if (task_tick) {
             stat_add(&task, hdc_m4_count(work_task, &xs) - h->task + STUB_VOID_INSTRUCTIONS, k);
@@ -419,7 +403,7 @@ static int bench_config(unsigned c, const harness_share *h, bool breakdown)
                 time_parts(parts, n_parts, &px, h->work, k);
             }
         }
-        activate_pending_if_due(&split);
+        hdc_controller_apply_due_output(&split);
         stat_add(&joint, hdc_m4_count(work_joint, &xs) - h->joint + STUB_VOID_INSTRUCTIONS, k);
         if (split.pending && split.pending_ticks > 0U) {
             split.pending_ticks--;

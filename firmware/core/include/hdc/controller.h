@@ -103,7 +103,10 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
  * skipped), the last torque is repeated in cmd. The caller bounds how many may follow. */
 hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd);
 
-/* The two halves of a step, public so benchmarks can time each; step() is their composition. */
+/* The parts of a step, public so benchmarks can time each; step() is their composition:
+ * apply_due_output, task_tick when due, apply_due_output (for a zero delay), joint_tick.
+ * apply_due_output moves a task output whose delay Tr has run out into the joint loop. */
+void hdc_controller_apply_due_output(hdc_controller *ctl);
 void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
                               const hdc_setpoint *sp, uint32_t *flags);
 void hdc_controller_joint_tick(hdc_controller *ctl, const hdc_measurement *meas,
