@@ -26,11 +26,26 @@ import numpy as np
 from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
 
 from .contact_plant import ContactPlant, SensorReading
-from .scenario import Scenario
+from .scenario import Scenario, TaskSpec
 
 DRIVE_STATES = {0: "DISABLED", 1: "ARMED", 2: "RUNNING", 3: "FAULT", 4: "ESTOP"}
 RUNNING = 2
 SYNC_MODULUS = 60000  # the SYNC cycle counter wraps here (protocol/README.md)
+
+
+def measurement_frames(m: SensorReading, task: TaskSpec, t_task: float, sign: float,
+                       task_frames: bool) -> list[tuple[str, dict[str, float]]]:
+    """The frames the plant side sends for one cycle, in order: in task cycles the force
+    reading and the set-point (the normal axis is force controlled, Section 5), then one
+    measurement per joint. Shared by the lockstep and the real-time bench."""
+    frames: list[tuple[str, dict[str, float]]] = []
+    if task_frames:
+        frames.append(("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])}))
+        frames.append(("TASK_SETPOINT", {"force_axes": 2, "f_d": task.normal_force_at(t_task),
+                                         "v_d": sign * task.tangential_speed_at(t_task)}))
+    for j, name in enumerate(("JOINT1_MEAS", "JOINT2_MEAS")):
+        frames.append((name, {"position": float(m.q[j]), "velocity": float(m.qdot[j])}))
+    return frames
 
 
 class BenchError(RuntimeError):
@@ -164,15 +179,9 @@ class Bench:
         m = self.measurement = self.plant.measure()
         if command is not None:
             self._send("DRIVE_COMMAND", {"command": command, "argument": 0})
-        if k % self.ratio == 0:
-            self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})
-            self._send("TASK_SETPOINT", {
-                "force_axes": 2,   # the normal axis is force controlled (Section 5)
-                "f_d": task.normal_force_at(t_task),
-                "v_d": self.sign * task.tangential_speed_at(t_task),
-            })
-        for j, name in enumerate(("JOINT1_MEAS", "JOINT2_MEAS")):
-            self._send(name, {"position": float(m.q[j]), "velocity": float(m.qdot[j])})
+        for name, signals in measurement_frames(m, task, t_task, self.sign,
+                                                k % self.ratio == 0):
+            self._send(name, signals)
         self._send("SYNC", {"cycle": k})
         reply = self._await_torque(self._cycle)
         if reply is None:

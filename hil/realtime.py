@@ -16,7 +16,8 @@ import numpy as np
 
 from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
 
-from .bench import RUNNING, SYNC_MODULUS, BenchError, LoggedFrame, RunRecord
+from .bench import (RUNNING, SYNC_MODULUS, BenchError, LoggedFrame, RunRecord,
+                    measurement_frames)
 from .contact_plant import ContactPlant, SensorReading
 from .scenario import Scenario
 
@@ -50,19 +51,14 @@ class RealtimeBench:
         self.bus.send(self.proto.encode(name, signals))
 
     def _answer(self, k: int, t_task: float, command: int | None, m: SensorReading) -> None:
-        task = self.scenario.task
         if command is not None:
             self._send("DRIVE_COMMAND", {"command": command, "argument": 0})
         # task frames on task cycles, or as soon as possible when a skipped SYNC missed one
-        if k % self.ratio == 0 or self._since_task_frames >= self.ratio:
-            self._since_task_frames = 0
-            self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})
-            self._send("TASK_SETPOINT", {"force_axes": 2, "f_d": task.normal_force_at(t_task),
-                                         "v_d": self.sign * task.tangential_speed_at(t_task)})
-        else:
-            self._since_task_frames += 1
-        for j, name in enumerate(("JOINT1_MEAS", "JOINT2_MEAS")):
-            self._send(name, {"position": float(m.q[j]), "velocity": float(m.qdot[j])})
+        task_frames = k % self.ratio == 0 or self._since_task_frames >= self.ratio
+        self._since_task_frames = 0 if task_frames else self._since_task_frames + 1
+        for name, signals in measurement_frames(m, self.scenario.task, t_task, self.sign,
+                                                task_frames):
+            self._send(name, signals)
 
     def run(self, timeout_s: float = 120.0) -> RealtimeResult:
         task = self.scenario.task
