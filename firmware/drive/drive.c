@@ -6,6 +6,8 @@
 #define ALL_JOINTS 0x03U
 #define TORQUE_WIRE_LIMIT HDC_R(655.0) /* the TORQUE_CMD signal's range, N m */
 
+static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata */
+
 static uint32_t sat_inc32(uint32_t v) { return v == 0xFFFFFFFFUL ? v : v + 1U; }
 static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v + 1U); }
 static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
@@ -475,17 +477,15 @@ bool hdc_drive_cycle_complete(const hdc_drive *drive)
 
 void hdc_drive_shutdown(hdc_drive *drive)
 {
-    static const real_t zero_tau[2] = {HDC_R(0.0), HDC_R(0.0)};
     if (drive != 0) {
         drive->state = HDC_DRIVE_DISABLED;
         drive->start_requested = false;
-        send_torque(drive, zero_tau);
+        send_torque(drive, ZERO_TAU);
     }
 }
 
 void hdc_drive_sync_timeout(hdc_drive *drive)
 {
-    static const real_t zero_tau[2] = {HDC_R(0.0), HDC_R(0.0)};
     if (drive == 0) {
         return;
     }
@@ -493,7 +493,7 @@ void hdc_drive_sync_timeout(hdc_drive *drive)
     if (drive->sync_missing_run >= drive->limits.sync_timeout_cycles
         && (drive->state == HDC_DRIVE_RUNNING || drive->state == HDC_DRIVE_ARMED)) {
         enter_fault(drive, (uint16_t)HDC_FAULT_SYNC_LOST);
-        send_torque(drive, zero_tau); /* tell the power stage: zero */
+        send_torque(drive, ZERO_TAU); /* tell the power stage: zero */
     }
 }
 
