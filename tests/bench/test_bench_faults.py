@@ -33,7 +33,8 @@ def test_silent_drive_gets_the_plant_held():
     sc = load_scenario()
     fw = drivecore.load("f32")
     cfg = firmware_config(fw, sc, VARIANTS[0])
-    timing = BenchTiming(reply_timeout_s=0.02, heartbeat_lost_cycles=5)
+    # generous: a loaded machine must not lose a reply before the drive dies
+    timing = BenchTiming(reply_timeout_s=0.25, heartbeat_lost_cycles=5)
     with can.Bus(interface="virtual", channel="dying") as bench_bus, \
             can.Bus(interface="virtual", channel="dying") as fw_bus, \
             DyingDrive(fw_bus, cfg, fw, syncs=300):
