@@ -19,14 +19,17 @@ ARM_SIZE   := arm-none-eabi-size
 WARN       := -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototypes \
               -Wmissing-prototypes -Wvla -Wcast-qual -Wdouble-promotion -Wundef
 FPFLAGS    := -ffp-contract=off -fno-math-errno
-INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated -Ifirmware/drive
+INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated -Ifirmware/drive \
+              -Ifirmware/store
 
 CORE_SRCS  := $(sort $(wildcard firmware/core/src/*.c))
 PROTO_SRCS := $(sort $(wildcard firmware/protocol/*.c firmware/protocol/generated/*.c))
 DRIVE_SRCS := $(sort $(wildcard firmware/drive/*.c))
+STORE_SRCS := $(sort $(wildcard firmware/store/*.c))
 FW_HDRS    := $(sort $(wildcard firmware/core/include/hdc/*.h firmware/protocol/*.h \
-                firmware/protocol/generated/*.h firmware/drive/*.h firmware/ports/cffi/*.h))
-LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS)
+                firmware/protocol/generated/*.h firmware/drive/*.h firmware/store/*.h \
+                firmware/ports/cffi/*.h))
+LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS)
 
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
@@ -113,7 +116,7 @@ $(NATIVE)/core_bench: firmware/ports/native/core_bench.c $(CORE_SRCS) $(FW_HDRS)
 
 # Cortex-M4F cross-compile of the portable code (core + protocol): proves it is portable.
 ARM_CORE_OBJS  := $(patsubst %.c,$(ARMBUILD)/%.o,$(CORE_SRCS))
-ARM_PROTO_OBJS := $(patsubst %.c,$(ARMBUILD)/%.o,$(PROTO_SRCS) $(DRIVE_SRCS))
+ARM_PROTO_OBJS := $(patsubst %.c,$(ARMBUILD)/%.o,$(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS))
 ARM_OBJS       := $(ARM_CORE_OBJS) $(ARM_PROTO_OBJS)
 
 $(ARMBUILD)/%.o: %.c $(FW_HDRS)
@@ -139,3 +142,6 @@ clean:
 
 # The Cortex-M4F proof without a board: QEMU mps2-an386 equivalence image and instruction counts.
 include firmware/ports/mps2_an386/port.mk
+
+# The STM32G474 drive image (FDCAN, flash store, startup): its own port file.
+-include firmware/ports/stm32g474/port.mk

@@ -18,6 +18,12 @@
 #include "hdc_can_e2e.h"
 
 /* Drive application: states, supervision, frames in and out */
+#include "trace.h"
 #include "drive.h"
+
+/* Parameter store: two-copy flash store and the RAM medium with power-cut injection */
+#include "flash.h"
+#include "param_store.h"
+#include "ram_flash.h"
 
 #endif
