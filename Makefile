@@ -20,14 +20,14 @@ WARN       := -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -Wstrict-prototy
               -Wmissing-prototypes -Wvla -Wcast-qual -Wdouble-promotion -Wundef
 FPFLAGS    := -ffp-contract=off -fno-math-errno
 INCLUDES   := -Ifirmware/core/include -Ifirmware/protocol -Ifirmware/protocol/generated -Ifirmware/drive \
-              -Ifirmware/store
+              -Ifirmware/drive/generated -Ifirmware/store
 
 CORE_SRCS  := $(sort $(wildcard firmware/core/src/*.c))
 PROTO_SRCS := $(sort $(wildcard firmware/protocol/*.c firmware/protocol/generated/*.c))
-DRIVE_SRCS := $(sort $(wildcard firmware/drive/*.c))
+DRIVE_SRCS := $(sort $(wildcard firmware/drive/*.c firmware/drive/generated/*.c))
 STORE_SRCS := $(sort $(wildcard firmware/store/*.c))
 FW_HDRS    := $(sort $(wildcard firmware/core/include/hdc/*.h firmware/protocol/*.h \
-                firmware/protocol/generated/*.h firmware/drive/*.h firmware/store/*.h \
+                firmware/protocol/generated/*.h firmware/drive/*.h firmware/drive/generated/*.h firmware/store/*.h \
                 firmware/ports/cffi/*.h))
 LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS)
 

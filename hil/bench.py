@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
+from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError, choices
 
 from .contact_plant import ContactPlant, SensorReading
 from .scenario import Scenario, TaskSpec
 
-DRIVE_STATES = {0: "DISABLED", 1: "ARMED", 2: "RUNNING", 3: "FAULT", 4: "ESTOP"}
+DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
 RUNNING = 2
 SYNC_MODULUS = 60000  # the SYNC cycle counter wraps here (protocol/README.md)
 

@@ -21,7 +21,9 @@ class InProcessDrive:
     """The drive firmware on a python-can bus, one frame in -> hdc_drive_receive -> frames out."""
 
     def __init__(self, bus: can.BusABC, cfg: Any, fw: drivecore.Firmware | None = None,
-                 limits: Any = None) -> None:
+                 limits: Any = None, store: Any = None) -> None:
+        """`store`: an hdc_flash * to boot from (its parameter set replaces cfg) and to SAVE
+        into; None boots with cfg and refuses SAVE, like a drive without a store."""
         self.fw = fw or drivecore.load("f32")
         ffi, lib = self.fw.ffi, self.fw.lib
         self.bus = bus
@@ -33,6 +35,8 @@ class InProcessDrive:
         if st != lib.HDC_OK:
             raise FirmwareError("hdc_drive_init refused the configuration: "
                                 + ffi.string(lib.hdc_status_name(st)).decode())
+        self.store = store  # kept alive as long as the drive uses it
+        lib.hdc_drive_boot(self.drive, ffi.NULL if store is None else store)
         self._rx = ffi.new("hdc_can_frame *")
         self._tx = ffi.new("hdc_can_frame *")
         self._stop = threading.Event()

@@ -310,3 +310,9 @@ class Protocol:
             signals[key] = value
         return Received(name=message.name, signals=signals,
                         counter=data[1] & 0x0F, status=status)
+
+
+def choices(message: str, signal: str) -> dict[int, str]:
+    """The DBC value table of a signal (e.g. drive_state names), number -> name."""
+    sig = load_database().get_message_by_name(message).get_signal_by_name(signal)
+    return {int(k): str(v) for k, v in (sig.choices or {}).items()}

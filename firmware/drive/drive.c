@@ -1,10 +1,13 @@
 #include "drive.h"
 
+#include "drive_signals.h"
 #include "hdc_can.h"
 #include "hdc_can_e2e.h"
+#include "param_store.h"
 
 #define ALL_JOINTS 0x03U
 #define TORQUE_WIRE_LIMIT HDC_R(655.0) /* the TORQUE_CMD signal's range, N m */
+#define PARAM_NO_STORE (-1.0f)         /* PARAM_RESPONSE.value of a SAVE without a store */
 
 static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata */
 
@@ -27,24 +30,13 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     if (drive == 0 || cfg == 0 || limits == 0) {
         return HDC_E_NULL;
     }
-    st = hdc_config_validate(cfg);
+    st = hdc_params_validate(cfg, limits);
     if (st != HDC_OK) {
         return st;
     }
-    if (hdc_arm_joint_count(&cfg->arm) != 2U) {
-        return HDC_E_ARM; /* the frame set carries two joints */
-    }
-    if ((HDC_SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
-        return HDC_E_JOINT_RATIO; /* task cycles must stay aligned across the SYNC wrap */
-    }
-    for (i = 0U; i < 2U; ++i) {
-        if (cfg->sliding.tau_max[i] > TORQUE_WIRE_LIMIT) {
-            return HDC_E_TORQUE_LIMIT;
-        }
-    }
     drive->cfg = *cfg;
     drive->limits = *limits;
-    drive->state = HDC_DRIVE_DISABLED;
+    drive->state = HDC_DRIVE_BOOT;
     drive->fault_bits = 0U;
     for (i = 0U; i < (unsigned)HDC_RX_COUNT; ++i) {
         (void)hdc_e2e_p02_rx_init(&drive->rx[i]);
@@ -52,6 +44,14 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     (void)hdc_e2e_p02_tx_init(&drive->tx_torque);
     (void)hdc_e2e_p02_tx_init(&drive->tx_status);
     (void)hdc_e2e_p02_tx_init(&drive->tx_sync);
+    (void)hdc_e2e_p02_tx_init(&drive->tx_param);
+    (void)hdc_e2e_p02_tx_init(&drive->tx_trace_data);
+    (void)hdc_e2e_p02_tx_init(&drive->tx_trace_status);
+    drive->store = 0;
+    drive->store_origin = HDC_STORE_ORIGIN_NO_STORE;
+    drive->store_sequence = 0U;
+    hdc_trace_init(&drive->trace);
+    drive->heartbeat_run = 0U;
     for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
         drive->meas.q[i] = HDC_R(0.0);
         drive->meas.qd[i] = HDC_R(0.0);
@@ -84,6 +84,38 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->tx_len = 0U;
     drive->tx_overflows = 0U;
     return HDC_OK;
+}
+
+void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
+{
+    uint8_t payload[HDC_PARAMS_STORED_BYTES];
+    uint32_t length = 0U;
+    uint32_t sequence = 0U;
+    hdc_store_status st;
+    if (drive == 0 || drive->state != HDC_DRIVE_BOOT) {
+        return;
+    }
+    drive->store = store;
+    if (store != 0) {
+        hdc_config cfg;
+        hdc_drive_limits limits;
+        hdc_params_defaults(&cfg, &limits);
+        st = hdc_store_load(store, payload, (uint32_t)sizeof payload, &length, &sequence);
+        if (st == HDC_STORE_OK) {
+            const hdc_param_result r =
+                hdc_params_deserialise(payload, length, &cfg, &limits, 0, 0);
+            drive->store_origin =
+                r == HDC_PARAM_OK ? HDC_STORE_ORIGIN_LOADED : HDC_STORE_ORIGIN_REJECTED;
+            drive->store_sequence = sequence;
+        } else {
+            /* empty: a new drive runs its defaults; unreadable: defaults, and it says so */
+            drive->store_origin =
+                st == HDC_STORE_EMPTY ? HDC_STORE_ORIGIN_DEFAULTS : HDC_STORE_ORIGIN_REJECTED;
+        }
+        drive->cfg = cfg;
+        drive->limits = limits;
+    }
+    drive->state = HDC_DRIVE_IDLE;
 }
 
 static void enter_fault(hdc_drive *drive, uint16_t bits)
@@ -209,6 +241,36 @@ static void run_controller(hdc_drive *drive, bool joints_ok, hdc_command *cmd)
     }
 }
 
+static void send_trace_status(hdc_drive *drive, hdc_trace_result result)
+{
+    struct hdc_can_trace_status_t msg;
+    uint8_t data[HDC_CAN_TRACE_STATUS_LENGTH];
+    (void)hdc_can_trace_status_init(&msg);
+    msg.state = (uint8_t)drive->trace.state;
+    msg.channels = drive->trace.channels;
+    msg.result = (uint8_t)result;
+    msg.recorded = drive->trace.recorded;
+    msg.trigger_sample = drive->trace.trigger_sample;
+    protect_and_queue(drive, HDC_CAN_ID_TRACE_STATUS, &drive->tx_trace_status, data,
+                      hdc_can_trace_status_pack(data, &msg, sizeof data));
+}
+
+/* One joint tick into the trace buffer; a capture that completes is announced. */
+static void sample_trace(hdc_drive *drive, const hdc_command *cmd)
+{
+    float signals[HDC_TRACE_SIGNAL_COUNT];
+    const hdc_trace_state before = drive->trace.state;
+    if (before != HDC_TRACE_WAITING && before != HDC_TRACE_RECORDING) {
+        return; /* nothing armed: the joint tick pays nothing */
+    }
+    hdc_drive_signals(drive, cmd, signals);
+    hdc_trace_sample(&drive->trace, signals, (uint8_t)HDC_TRACE_SIGNAL_COUNT,
+                     drive->state == HDC_DRIVE_FAULT || drive->state == HDC_DRIVE_ESTOP);
+    if (drive->trace.state == HDC_TRACE_DONE) {
+        send_trace_status(drive, HDC_TRACE_OK);
+    }
+}
+
 static void run_cycle(hdc_drive *drive)
 {
     const bool joints_ok = drive->joint_fresh == ALL_JOINTS;
@@ -243,6 +305,7 @@ static void run_cycle(hdc_drive *drive)
     if (task_cycle) {
         send_status(drive);
     }
+    sample_trace(drive, &cmd);
     drive->last_cmd = cmd;
     drive->joint_fresh = 0U;
     drive->force_fresh = false;
@@ -260,15 +323,15 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
         return;
     }
     switch (msg.command) {
-    case HDC_CAN_DRIVE_COMMAND_COMMAND_DISABLE_CHOICE:
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE:
         if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {
-            drive->state = HDC_DRIVE_DISABLED;
+            drive->state = HDC_DRIVE_IDLE;
             drive->start_requested = false;
         }
         break;
-    case HDC_CAN_DRIVE_COMMAND_COMMAND_ENABLE_CHOICE:
+    case HDC_CAN_DRIVE_COMMAND_COMMAND_ARM_CHOICE:
         /* arming needs a valid, fresh measurement stream */
-        if (drive->state == HDC_DRIVE_DISABLED && streams_fresh(drive)) {
+        if (drive->state == HDC_DRIVE_IDLE && streams_fresh(drive)) {
             drive->state = HDC_DRIVE_ARMED;
         } else {
             reject_value(drive);
@@ -283,7 +346,7 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
         break;
     case HDC_CAN_DRIVE_COMMAND_COMMAND_CLEAR_FAULT_CHOICE:
         if (drive->state == HDC_DRIVE_FAULT || drive->state == HDC_DRIVE_ESTOP) {
-            drive->state = HDC_DRIVE_DISABLED;
+            drive->state = HDC_DRIVE_IDLE;
             drive->fault_bits = 0U;
         }
         break;
@@ -314,6 +377,7 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
     drive->cycle = msg.cycle;
     drive->cycle_known = true;
     drive->sync_missing_run = 0U;
+    drive->heartbeat_run = 0U;
     run_cycle(drive);
 }
 
@@ -402,6 +466,247 @@ static void on_setpoint(hdc_drive *drive, const hdc_can_frame *frame)
     drive->setpoint_valid = true;
 }
 
+/* ---- parameter service ------------------------------------------------------------------ */
+
+static void send_param_response(hdc_drive *drive, hdc_param_result status, uint16_t id,
+                                float value)
+{
+    struct hdc_can_param_response_t msg;
+    uint8_t data[HDC_CAN_PARAM_RESPONSE_LENGTH];
+    (void)hdc_can_param_response_init(&msg);
+    msg.status = (uint8_t)status;
+    msg.param_id = id;
+    msg.value = value;
+    protect_and_queue(drive, HDC_CAN_ID_PARAM_RESPONSE, &drive->tx_param, data,
+                      hdc_can_param_response_pack(data, &msg, sizeof data));
+}
+
+/* Locked parameters, SAVE and RESTORE_DEFAULTS only while the arm is not under control (and
+ * a flash erase may stall the CPU: never while running). */
+static bool settings_unlocked(const hdc_drive *drive)
+{
+    return drive->state == HDC_DRIVE_IDLE || drive->state == HDC_DRIVE_FAULT
+           || drive->state == HDC_DRIVE_ESTOP;
+}
+
+static bool read_info(const hdc_drive *drive, uint16_t id, float *value)
+{
+    switch (id) {
+    case HDC_PARAM_PARAM_TABLE_ID:
+        *value = (float)HDC_PARAM_TABLE_ID;
+        return true;
+    case HDC_PARAM_STORE_SEQUENCE:
+        *value = (float)drive->store_sequence;
+        return true;
+    case HDC_PARAM_STORE_STATE:
+        *value = (float)drive->store_origin;
+        return true;
+    default:
+        return false;
+    }
+}
+
+static void param_read(hdc_drive *drive, uint16_t id)
+{
+    float v = 0.0f;
+    if (read_info(drive, id, &v) || hdc_param_get(&drive->cfg, &drive->limits, id, &v)) {
+        send_param_response(drive, HDC_PARAM_OK, id, v);
+    } else {
+        send_param_response(drive, HDC_PARAM_E_UNKNOWN, id, 0.0f);
+    }
+}
+
+static void param_write(hdc_drive *drive, uint16_t id, float value)
+{
+    const hdc_param_info *info = hdc_param_find(id);
+    hdc_status why = HDC_OK;
+    hdc_param_result r;
+    float now = 0.0f;
+    if (info != 0 && (info->flags & (uint8_t)HDC_PARAM_FLAG_LIVE) == 0U
+        && !settings_unlocked(drive)) {
+        send_param_response(drive, HDC_PARAM_E_STATE, id, 0.0f);
+        return;
+    }
+    r = hdc_params_write(&drive->cfg, &drive->limits, id, value, &why);
+    if (r == HDC_PARAM_OK && drive->state == HDC_DRIVE_RUNNING) {
+        /* a live gain reaches the running controller now, its state kept */
+        why = hdc_controller_retune(&drive->ctl, &drive->cfg);
+        if (why != HDC_OK) {
+            enter_fault(drive, (uint16_t)HDC_FAULT_CONTROLLER); /* cannot happen for live ids */
+            r = HDC_PARAM_E_CONFIG;
+        }
+    }
+    if (r == HDC_PARAM_OK) {
+        (void)hdc_param_get(&drive->cfg, &drive->limits, id, &now);
+        send_param_response(drive, r, id, now);
+    } else {
+        /* E_CONFIG carries the core's reason code (hdc_status) in the value */
+        send_param_response(drive, r, id, r == HDC_PARAM_E_CONFIG ? (float)why : 0.0f);
+    }
+}
+
+static void param_save(hdc_drive *drive)
+{
+    uint8_t payload[HDC_PARAMS_STORED_BYTES];
+    uint32_t length;
+    hdc_store_status st;
+    if (!settings_unlocked(drive)) {
+        send_param_response(drive, HDC_PARAM_E_STATE, 0U, 0.0f);
+        return;
+    }
+    if (drive->store == 0) {
+        send_param_response(drive, HDC_PARAM_E_STORAGE, 0U, PARAM_NO_STORE);
+        return;
+    }
+    length = hdc_params_serialise(&drive->cfg, &drive->limits, payload, (uint32_t)sizeof payload);
+    st = hdc_store_save(drive->store, payload, length);
+    if (st != HDC_STORE_OK) {
+        send_param_response(drive, HDC_PARAM_E_STORAGE, 0U, (float)st);
+        return;
+    }
+    drive->store_sequence = drive->store_sequence + 1U == 0U ? 1U : drive->store_sequence + 1U;
+    drive->store_origin = HDC_STORE_ORIGIN_SAVED;
+    send_param_response(drive, HDC_PARAM_OK, 0U, (float)drive->store_sequence);
+}
+
+static void on_param_request(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_param_request_t msg;
+    if (!accept(drive, HDC_RX_PARAM, frame)) {
+        return;
+    }
+    if (hdc_can_param_request_unpack(&msg, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    switch (msg.op) {
+    case HDC_CAN_PARAM_REQUEST_OP_READ_CHOICE:
+        param_read(drive, msg.param_id);
+        break;
+    case HDC_CAN_PARAM_REQUEST_OP_WRITE_CHOICE:
+        param_write(drive, msg.param_id, msg.value);
+        break;
+    case HDC_CAN_PARAM_REQUEST_OP_SAVE_CHOICE:
+        param_save(drive);
+        break;
+    case HDC_CAN_PARAM_REQUEST_OP_RESTORE_DEFAULTS_CHOICE:
+        if (settings_unlocked(drive)) {
+            hdc_params_defaults(&drive->cfg, &drive->limits);
+            drive->store_origin = HDC_STORE_ORIGIN_DEFAULTS;
+            send_param_response(drive, HDC_PARAM_OK, 0U, 0.0f);
+        } else {
+            send_param_response(drive, HDC_PARAM_E_STATE, 0U, 0.0f);
+        }
+        break;
+    default:
+        send_param_response(drive, HDC_PARAM_E_OP, msg.param_id, 0.0f);
+        break;
+    }
+}
+
+/* ---- trace buffer ----------------------------------------------------------------------- */
+
+static void on_trace_config(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_trace_config_t msg;
+    uint8_t signal[HDC_TRACE_CHANNELS];
+    if (!accept(drive, HDC_RX_TRACE_CONFIG, frame)) {
+        return;
+    }
+    if (hdc_can_trace_config_unpack(&msg, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    signal[0] = msg.signal1;
+    signal[1] = msg.signal2;
+    signal[2] = msg.signal3;
+    signal[3] = msg.signal4;
+    {
+        unsigned i;
+        for (i = 0U; i < msg.channels && i < (unsigned)HDC_TRACE_CHANNELS; ++i) {
+            if (signal[i] >= (uint8_t)HDC_TRACE_SIGNAL_COUNT) {
+                send_trace_status(drive, HDC_TRACE_E_ARG); /* not a signal of this drive */
+                return;
+            }
+        }
+    }
+    send_trace_status(drive, hdc_trace_configure(&drive->trace, msg.channels, signal,
+                                                 msg.decimation));
+}
+
+static void on_trace_trigger(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_trace_trigger_t msg;
+    uint32_t pre;
+    if (!accept(drive, HDC_RX_TRACE_TRIGGER, frame)) {
+        return;
+    }
+    if (hdc_can_trace_trigger_unpack(&msg, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    if (msg.source >= (uint8_t)HDC_TRACE_SIGNAL_COUNT || msg.pretrigger > 99U
+        || drive->trace.channels == 0U) {
+        send_trace_status(drive, HDC_TRACE_E_ARG);
+        return;
+    }
+    /* the percentage of the capture that comes before the trigger, in samples */
+    pre = ((uint32_t)HDC_TRACE_CAPACITY / drive->trace.channels) * msg.pretrigger / 100U;
+    send_trace_status(drive, hdc_trace_arm(&drive->trace, (hdc_trace_trigger_mode)msg.mode,
+                                           msg.source, msg.level, (uint16_t)pre));
+}
+
+static void send_trace_data(hdc_drive *drive, uint16_t index, float value)
+{
+    struct hdc_can_trace_data_t msg;
+    uint8_t data[HDC_CAN_TRACE_DATA_LENGTH];
+    (void)hdc_can_trace_data_init(&msg);
+    msg.index = index;
+    msg.value = value;
+    protect_and_queue(drive, HDC_CAN_ID_TRACE_DATA, &drive->tx_trace_data, data,
+                      hdc_can_trace_data_pack(data, &msg, sizeof data));
+}
+
+static void on_trace_read(hdc_drive *drive, const hdc_can_frame *frame)
+{
+    struct hdc_can_trace_read_t msg;
+    if (!accept(drive, HDC_RX_TRACE_READ, frame)) {
+        return;
+    }
+    if (hdc_can_trace_read_unpack(&msg, frame->data, frame->dlc) != 0) {
+        reject_value(drive);
+        return;
+    }
+    switch (msg.op) {
+    case HDC_CAN_TRACE_READ_OP_STATUS_CHOICE:
+        send_trace_status(drive, HDC_TRACE_OK);
+        break;
+    case HDC_CAN_TRACE_READ_OP_ABORT_CHOICE:
+        hdc_trace_abort(&drive->trace);
+        send_trace_status(drive, HDC_TRACE_OK);
+        break;
+    case HDC_CAN_TRACE_READ_OP_READ_CHOICE: {
+        unsigned i;
+        const unsigned count = msg.count > (uint8_t)HDC_TRACE_READ_MAX
+                                   ? (unsigned)HDC_TRACE_READ_MAX : (unsigned)msg.count;
+        for (i = 0U; i < count; ++i) {
+            const uint32_t index = (uint32_t)msg.start + i;
+            float v = 0.0f;
+            if (index > 0xFFFFU
+                || hdc_trace_read(&drive->trace, (uint16_t)index, &v) != HDC_TRACE_OK) {
+                send_trace_status(drive, HDC_TRACE_E_NO_DATA);
+                return;
+            }
+            send_trace_data(drive, (uint16_t)index, v);
+        }
+        break;
+    }
+    default:
+        send_trace_status(drive, HDC_TRACE_E_ARG);
+        break;
+    }
+}
+
 void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
 {
     if (drive == 0 || frame == 0) {
@@ -410,6 +715,9 @@ void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
     if (frame->dlc > 8U) {
         reject_value(drive);
         return;
+    }
+    if (drive->state == HDC_DRIVE_BOOT && frame->id != (uint32_t)HDC_CAN_ID_EMERGENCY_STOP) {
+        return; /* nothing is heard before the parameters are in, but a stop */
     }
     switch (frame->id) {
     case HDC_CAN_ID_EMERGENCY_STOP:
@@ -436,6 +744,18 @@ void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
         break;
     case HDC_CAN_ID_TASK_SETPOINT:
         on_setpoint(drive, frame);
+        break;
+    case HDC_CAN_ID_PARAM_REQUEST:
+        on_param_request(drive, frame);
+        break;
+    case HDC_CAN_ID_TRACE_CONFIG:
+        on_trace_config(drive, frame);
+        break;
+    case HDC_CAN_ID_TRACE_TRIGGER:
+        on_trace_trigger(drive, frame);
+        break;
+    case HDC_CAN_ID_TRACE_READ:
+        on_trace_read(drive, frame);
         break;
     default:
         break; /* not ours */
@@ -478,7 +798,7 @@ bool hdc_drive_cycle_complete(const hdc_drive *drive)
 void hdc_drive_shutdown(hdc_drive *drive)
 {
     if (drive != 0) {
-        drive->state = HDC_DRIVE_DISABLED;
+        drive->state = HDC_DRIVE_IDLE;
         drive->start_requested = false;
         send_torque(drive, ZERO_TAU);
     }
@@ -489,7 +809,15 @@ void hdc_drive_sync_timeout(hdc_drive *drive)
     if (drive == 0) {
         return;
     }
+    if (drive->state == HDC_DRIVE_BOOT) {
+        return;
+    }
     drive->sync_missing_run = sat_inc16(drive->sync_missing_run);
+    drive->heartbeat_run = sat_inc16(drive->heartbeat_run);
+    if (drive->heartbeat_run >= (uint16_t)HDC_DRIVE_HEARTBEAT_PERIODS) {
+        drive->heartbeat_run = 0U;
+        send_status(drive); /* the idle heartbeat */
+    }
     if (drive->sync_missing_run >= drive->limits.sync_timeout_cycles
         && (drive->state == HDC_DRIVE_RUNNING || drive->state == HDC_DRIVE_ARMED)) {
         enter_fault(drive, (uint16_t)HDC_FAULT_SYNC_LOST);

@@ -10,25 +10,37 @@
  * cycle. A joint measurement missing at SYNC is bridged by repeating the last torque for at
  * most limits.meas_hold_max cycles; after that the drive faults: zero torque, latched.
  *
- * States (DBC drive_state): DISABLED -> (enable, fresh streams) ARMED -> (start; takes
- * effect at the next task cycle) RUNNING; any fault -> FAULT; EMERGENCY_STOP -> ESTOP from
- * any state, whatever the frame's E2E status. FAULT and ESTOP command zero torque until
- * clear_fault (-> DISABLED). Only RUNNING commands non-zero torque. */
+ * States (DBC drive_state): BOOT (hdc_drive_init; only EMERGENCY_STOP is heard) -> (boot:
+ * parameters loaded from the store, or defaults) IDLE -> (ARM, with fresh measurement
+ * streams) ARMED -> (START; takes effect at the next task cycle) RUNNING; any fault -> FAULT,
+ * latched; EMERGENCY_STOP -> ESTOP from any state, whatever the frame's E2E status. FAULT and
+ * ESTOP command zero torque until CLEAR_FAULT (-> IDLE). Only RUNNING commands torque.
+ *
+ * Beside the cycle: the parameter service (PARAM_REQUEST -> PARAM_RESPONSE: read, write,
+ * save, restore defaults; param_service.h), the trace buffer (TRACE_* frames; trace.h), and a
+ * heartbeat: DRIVE_STATUS on every task cycle, and every HDC_DRIVE_HEARTBEAT_PERIODS joint
+ * periods while no SYNC comes, so a host sees an idle drive too. */
 #ifndef HDC_DRIVE_H
 #define HDC_DRIVE_H
 
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "drive_limits.h"
 #include "e2e_p02.h"
+#include "flash.h"
 #include "hdc/controller.h"
+#include "hdc_trace_signals.h"
+#include "param_service.h"
+#include "trace.h"
 
 typedef enum {
-    HDC_DRIVE_DISABLED = 0,
+    HDC_DRIVE_IDLE = 0,
     HDC_DRIVE_ARMED = 1,
     HDC_DRIVE_RUNNING = 2,
     HDC_DRIVE_FAULT = 3,
-    HDC_DRIVE_ESTOP = 4
+    HDC_DRIVE_ESTOP = 4,
+    HDC_DRIVE_BOOT = 5
 } hdc_drive_state;
 
 /* fault_bits of DRIVE_STATUS */
@@ -48,13 +60,6 @@ typedef struct {
     uint8_t data[8];
 } hdc_can_frame;
 
-typedef struct {
-    uint16_t meas_hold_max;       /* cycles a missing joint measurement is bridged */
-    uint16_t force_max_age;       /* cycles since the last usable force frame, while running */
-    uint16_t setpoint_max_age;    /* cycles since the last usable set-point, while running */
-    uint16_t sync_timeout_cycles; /* joint periods without SYNC before SYNC_LOST (port-timed) */
-} hdc_drive_limits;
-
 /* Received streams, each with its own E2E receiver state */
 typedef enum {
     HDC_RX_EMERGENCY_STOP = 0,
@@ -64,10 +69,21 @@ typedef enum {
     HDC_RX_JOINT2 = 4,
     HDC_RX_FORCE = 5,
     HDC_RX_SETPOINT = 6,
-    HDC_RX_COUNT = 7
+    HDC_RX_PARAM = 7,
+    HDC_RX_TRACE_CONFIG = 8,
+    HDC_RX_TRACE_TRIGGER = 9,
+    HDC_RX_TRACE_READ = 10,
+    HDC_RX_COUNT = 11
 } hdc_drive_rx_stream;
 
-enum { HDC_DRIVE_TX_QUEUE = 8, HDC_SYNC_CYCLE_MODULUS = 60000 };
+/* TX queue: a cycle queues at most TORQUE_CMD, DRIVE_STATUS and TRACE_STATUS; a trace read
+ * up to HDC_TRACE_READ_MAX TRACE_DATA and a TRACE_STATUS; the port drains it after each. */
+enum {
+    HDC_DRIVE_TX_QUEUE = 16,
+    HDC_SYNC_CYCLE_MODULUS = 60000,
+    HDC_DRIVE_HEARTBEAT_PERIODS = 100,
+    HDC_TRACE_READ_MAX = 8
+};
 
 typedef struct {
     hdc_config cfg;
@@ -80,6 +96,17 @@ typedef struct {
     hdc_e2e_p02_tx_state_t tx_torque;
     hdc_e2e_p02_tx_state_t tx_status;
     hdc_e2e_p02_tx_state_t tx_sync;   /* cycle master mode only */
+    hdc_e2e_p02_tx_state_t tx_param;
+    hdc_e2e_p02_tx_state_t tx_trace_data;
+    hdc_e2e_p02_tx_state_t tx_trace_status;
+
+    /* parameter store (NULL: none; SAVE is refused) and where the running set came from */
+    const hdc_flash *store;
+    hdc_store_origin store_origin;
+    uint32_t store_sequence;
+
+    hdc_trace trace;
+    uint16_t heartbeat_run;    /* joint periods without SYNC since the last heartbeat */
 
     hdc_measurement meas;      /* latest usable values */
     uint8_t joint_fresh;       /* bit i: joint i measured since the last SYNC */
@@ -111,14 +138,20 @@ typedef struct {
 
 void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits);
 
-/* Validates the configuration (the core's rules, plus joint_ratio dividing the SYNC cycle
- * modulus and a 2-joint arm for the protocol's frames); starts DISABLED. */
+/* Validates the configuration (hdc_params_validate: the core's rules and the drive's) and
+ * starts in BOOT. */
 hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_drive_limits *limits);
+
+/* BOOT -> IDLE. With a store: its newest valid parameter set over the table's defaults
+ * (defaults if it is empty; defaults and store_state REJECTED if the stored set fails the
+ * checks); without one (NULL) the configuration given to init stays and SAVE is refused. */
+void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store);
 
 /* Handle one received frame. Unknown IDs are ignored; bad frames are counted, never used. */
 void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame);
 
-/* The port calls this once per joint period in which no SYNC arrived (own timer). */
+/* The port calls this once per joint period in which no SYNC arrived (own timer): SYNC_LOST
+ * supervision and the idle heartbeat. */
 void hdc_drive_sync_timeout(hdc_drive *drive);
 
 /* Cycle master mode (the drive keeps the time): open the next cycle by queueing SYNC(k+1)
@@ -130,7 +163,7 @@ void hdc_drive_close_cycle(hdc_drive *drive);
 /* True when every joint measurement of the open cycle has arrived. */
 bool hdc_drive_cycle_complete(const hdc_drive *drive);
 
-/* Orderly stop (SIGTERM, power down): DISABLED, and a TORQUE_CMD of zero queued. */
+/* Orderly stop (SIGTERM, power down): IDLE, and a TORQUE_CMD of zero queued. */
 void hdc_drive_shutdown(hdc_drive *drive);
 
 /* Next frame to transmit; false when the queue is empty. */

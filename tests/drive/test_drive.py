@@ -9,14 +9,14 @@ def test_every_sync_is_answered_with_a_torque_for_that_cycle(harness):
     for k in range(15):
         t = harness.torque(harness.cycle_frames())
         assert t.signals["cycle"] == k
-        assert t.signals["tau1"] == 0.0 and t.signals["tau2"] == 0.0   # DISABLED: no torque
+        assert t.signals["tau1"] == 0.0 and t.signals["tau2"] == 0.0   # IDLE: no torque
     statuses = [m for m in harness.sent if m.arbitration_id == 0x300]
     assert len(statuses) == 2          # heartbeat on task cycles 0 and 10
 
 
 def test_enable_needs_a_fresh_measurement_stream(harness):
     harness.send("DRIVE_COMMAND", command=1, argument=0)     # nothing measured yet
-    assert harness.state == harness.lib.HDC_DRIVE_DISABLED
+    assert harness.state == harness.lib.HDC_DRIVE_IDLE
     harness.run_until_running()
     assert harness.state == harness.lib.HDC_DRIVE_RUNNING
 
@@ -91,7 +91,7 @@ def test_emergency_stop_zeroes_torque_in_the_next_cycle_even_if_corrupted(harnes
     assert t.signals["drive_state"] == 4
     assert t.signals["tau1"] == 0.0 and t.signals["tau2"] == 0.0
     harness.send("DRIVE_COMMAND", command=3, argument=0)          # clear_fault
-    assert harness.state == harness.lib.HDC_DRIVE_DISABLED
+    assert harness.state == harness.lib.HDC_DRIVE_IDLE
 
 
 def test_sync_timeout_faults_and_commands_zero(harness):
@@ -126,4 +126,4 @@ def test_stale_force_faults_the_running_drive(harness):
 def test_unknown_and_oversized_frames_are_ignored(harness):
     assert harness.drive.handle(can.Message(arbitration_id=0x7FF, data=b"\x00" * 8,
                                             is_extended_id=False)) == []
-    assert harness.state == harness.lib.HDC_DRIVE_DISABLED
+    assert harness.state == harness.lib.HDC_DRIVE_IDLE

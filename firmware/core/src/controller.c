@@ -28,6 +28,44 @@ static void reset_axes(hdc_controller *ctl)
     }
 }
 
+static bool same_structure(const hdc_config *a, const hdc_config *b)
+{
+    unsigned i;
+    bool same = a->ts == b->ts && a->joint_ratio == b->joint_ratio
+                && a->task_delay_ticks == b->task_delay_ticks && a->force_axes == b->force_axes
+                && a->law == b->law && a->nominal == b->nominal
+                && a->curvature_compensation == b->curvature_compensation
+                && a->joint_rate_mapping == b->joint_rate_mapping
+                && a->force.integral_mode == b->force.integral_mode
+                && a->arm.kind == b->arm.kind && a->arm.payload_mass == b->arm.payload_mass
+                && a->arm.gravity == b->arm.gravity && a->surface.kind == b->surface.kind
+                && a->surface.side == b->surface.side && a->surface.radius == b->surface.radius;
+    for (i = 0U; i < 2U; ++i) {
+        same = same && a->arm.length[i] == b->arm.length[i] && a->arm.mass[i] == b->arm.mass[i]
+               && a->surface.centre[i] == b->surface.centre[i]
+               && a->surface.point[i] == b->surface.point[i]
+               && a->surface.normal[i] == b->surface.normal[i];
+    }
+    return same;
+}
+
+hdc_status hdc_controller_retune(hdc_controller *ctl, const hdc_config *cfg)
+{
+    hdc_status st;
+    if (ctl == 0 || cfg == 0) {
+        return HDC_E_NULL;
+    }
+    st = hdc_config_validate(cfg);
+    if (st != HDC_OK) {
+        return st;
+    }
+    if (!same_structure(&ctl->cfg, cfg)) {
+        return HDC_E_RETUNE;
+    }
+    ctl->cfg = *cfg;
+    return HDC_OK;
+}
+
 hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
                                const hdc_measurement *initial)
 {

@@ -23,6 +23,7 @@ const char *hdc_status_name(hdc_status status)
     case HDC_E_SINGULARITY: return "singularity threshold and damping must be > 0";
     case HDC_E_LAW: return "unknown task law";
     case HDC_E_INTEGRAL_LIMIT: return "integral limit must be >= 0";
+    case HDC_E_RETUNE: return "only gains may change while the controller runs (rates, task, model and geometry are locked)";
     default: return "unknown status";
     }
 }

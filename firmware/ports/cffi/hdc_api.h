@@ -18,8 +18,12 @@
 #include "hdc_can_e2e.h"
 
 /* Drive application: states, supervision, frames in and out */
+#include "hdc_params.h"
+#include "hdc_trace_signals.h"
+#include "param_service.h"
 #include "trace.h"
 #include "drive.h"
+#include "drive_signals.h"
 
 /* Parameter store: two-copy flash store and the RAM medium with power-cut injection */
 #include "flash.h"

@@ -1611,12 +1611,12 @@ float hdc_can_param_response_status_decode(uint8_t value)
 
 bool hdc_can_param_response_status_is_in_range(uint8_t value)
 {
-    return (value <= 15u);
+    return (value <= 8u);
 }
 
 bool hdc_can_param_response_status_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 15.0f));
+    return ((value >= 0.0f) && (value <= 8.0f));
 }
 
 uint16_t hdc_can_param_response_param_id_encode(float value)
@@ -1659,6 +1659,344 @@ bool hdc_can_param_response_value_is_in_range(float value)
 bool hdc_can_param_response_value_is_in_phys_range(float value)
 {
     return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+int hdc_can_trace_data_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_data_t *src_p,
+    size_t size)
+{
+    uint32_t value;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
+    dst_p[2] |= pack_left_shift_u16(src_p->index, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->index, 8u, 0xffu);
+    memcpy(&value, &src_p->value, sizeof(value));
+    dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(value, 16u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(value, 24u, 0xffu);
+
+    return (8);
+}
+
+int hdc_can_trace_data_unpack(
+    struct hdc_can_trace_data_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint32_t value;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->index = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->index |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    value = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    value |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
+    memcpy(&dst_p->value, &value, sizeof(dst_p->value));
+
+    return (0);
+}
+
+int hdc_can_trace_data_init(struct hdc_can_trace_data_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct hdc_can_trace_data_t));
+
+    return 0;
+}
+
+uint8_t hdc_can_trace_data_crc_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_data_crc_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_data_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_data_crc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_trace_data_counter_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_data_counter_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_data_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool hdc_can_trace_data_counter_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 15.0f));
+}
+
+uint16_t hdc_can_trace_data_index_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_data_index_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_data_index_is_in_range(uint16_t value)
+{
+    return (value <= 4095u);
+}
+
+bool hdc_can_trace_data_index_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4095.0f));
+}
+
+float hdc_can_trace_data_value_encode(float value)
+{
+    return (float)(value);
+}
+
+float hdc_can_trace_data_value_decode(float value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_data_value_is_in_range(float value)
+{
+    return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+bool hdc_can_trace_data_value_is_in_phys_range(float value)
+{
+    return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+int hdc_can_trace_status_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_status_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
+    dst_p[1] |= pack_left_shift_u8(src_p->state, 4u, 0xf0u);
+    dst_p[2] |= pack_left_shift_u8(src_p->channels, 0u, 0x0fu);
+    dst_p[2] |= pack_left_shift_u8(src_p->result, 4u, 0xf0u);
+    dst_p[3] |= pack_left_shift_u16(src_p->recorded, 0u, 0xffu);
+    dst_p[4] |= pack_right_shift_u16(src_p->recorded, 8u, 0xffu);
+    dst_p[5] |= pack_left_shift_u16(src_p->trigger_sample, 0u, 0xffu);
+    dst_p[6] |= pack_right_shift_u16(src_p->trigger_sample, 8u, 0xffu);
+
+    return (8);
+}
+
+int hdc_can_trace_status_unpack(
+    struct hdc_can_trace_status_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->state = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
+    dst_p->channels = unpack_right_shift_u8(src_p[2], 0u, 0x0fu);
+    dst_p->result = unpack_right_shift_u8(src_p[2], 4u, 0xf0u);
+    dst_p->recorded = unpack_right_shift_u16(src_p[3], 0u, 0xffu);
+    dst_p->recorded |= unpack_left_shift_u16(src_p[4], 8u, 0xffu);
+    dst_p->trigger_sample = unpack_right_shift_u16(src_p[5], 0u, 0xffu);
+    dst_p->trigger_sample |= unpack_left_shift_u16(src_p[6], 8u, 0xffu);
+
+    return (0);
+}
+
+int hdc_can_trace_status_init(struct hdc_can_trace_status_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct hdc_can_trace_status_t));
+
+    return 0;
+}
+
+uint8_t hdc_can_trace_status_crc_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_crc_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_status_crc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_trace_status_counter_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_counter_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool hdc_can_trace_status_counter_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 15.0f));
+}
+
+uint8_t hdc_can_trace_status_state_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_state_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_state_is_in_range(uint8_t value)
+{
+    return (value <= 3u);
+}
+
+bool hdc_can_trace_status_state_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 3.0f));
+}
+
+uint8_t hdc_can_trace_status_channels_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_channels_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_channels_is_in_range(uint8_t value)
+{
+    return (value <= 4u);
+}
+
+bool hdc_can_trace_status_channels_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4.0f));
+}
+
+uint8_t hdc_can_trace_status_result_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_result_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_result_is_in_range(uint8_t value)
+{
+    return (value <= 3u);
+}
+
+bool hdc_can_trace_status_result_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 3.0f));
+}
+
+uint16_t hdc_can_trace_status_recorded_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_recorded_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_recorded_is_in_range(uint16_t value)
+{
+    return (value <= 4096u);
+}
+
+bool hdc_can_trace_status_recorded_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4096.0f));
+}
+
+uint16_t hdc_can_trace_status_trigger_sample_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_status_trigger_sample_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_status_trigger_sample_is_in_range(uint16_t value)
+{
+    return (value <= 4096u);
+}
+
+bool hdc_can_trace_status_trigger_sample_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4096.0f));
 }
 
 int hdc_can_param_request_pack(
@@ -1824,4 +2162,555 @@ bool hdc_can_param_request_value_is_in_range(float value)
 bool hdc_can_param_request_value_is_in_phys_range(float value)
 {
     return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+int hdc_can_trace_config_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_config_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
+    dst_p[1] |= pack_left_shift_u8(src_p->channels, 4u, 0xf0u);
+    dst_p[2] |= pack_left_shift_u8(src_p->signal1, 0u, 0xffu);
+    dst_p[3] |= pack_left_shift_u8(src_p->signal2, 0u, 0xffu);
+    dst_p[4] |= pack_left_shift_u8(src_p->signal3, 0u, 0xffu);
+    dst_p[5] |= pack_left_shift_u8(src_p->signal4, 0u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->decimation, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->decimation, 8u, 0xffu);
+
+    return (8);
+}
+
+int hdc_can_trace_config_unpack(
+    struct hdc_can_trace_config_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->channels = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
+    dst_p->signal1 = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
+    dst_p->signal2 = unpack_right_shift_u8(src_p[3], 0u, 0xffu);
+    dst_p->signal3 = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+    dst_p->signal4 = unpack_right_shift_u8(src_p[5], 0u, 0xffu);
+    dst_p->decimation = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->decimation |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+
+    return (0);
+}
+
+int hdc_can_trace_config_init(struct hdc_can_trace_config_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct hdc_can_trace_config_t));
+
+    return 0;
+}
+
+uint8_t hdc_can_trace_config_crc_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_crc_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_config_crc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_trace_config_counter_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_counter_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool hdc_can_trace_config_counter_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 15.0f));
+}
+
+uint8_t hdc_can_trace_config_channels_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_channels_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_channels_is_in_range(uint8_t value)
+{
+    return ((value >= 1u) && (value <= 4u));
+}
+
+bool hdc_can_trace_config_channels_is_in_phys_range(float value)
+{
+    return ((value >= 1.0f) && (value <= 4.0f));
+}
+
+uint8_t hdc_can_trace_config_signal1_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_signal1_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_signal1_is_in_range(uint8_t value)
+{
+    return (value <= 63u);
+}
+
+bool hdc_can_trace_config_signal1_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 63.0f));
+}
+
+uint8_t hdc_can_trace_config_signal2_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_signal2_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_signal2_is_in_range(uint8_t value)
+{
+    return (value <= 63u);
+}
+
+bool hdc_can_trace_config_signal2_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 63.0f));
+}
+
+uint8_t hdc_can_trace_config_signal3_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_signal3_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_signal3_is_in_range(uint8_t value)
+{
+    return (value <= 63u);
+}
+
+bool hdc_can_trace_config_signal3_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 63.0f));
+}
+
+uint8_t hdc_can_trace_config_signal4_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_signal4_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_signal4_is_in_range(uint8_t value)
+{
+    return (value <= 63u);
+}
+
+bool hdc_can_trace_config_signal4_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 63.0f));
+}
+
+uint16_t hdc_can_trace_config_decimation_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_config_decimation_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_config_decimation_is_in_range(uint16_t value)
+{
+    return ((value >= 1u) && (value <= 1000u));
+}
+
+bool hdc_can_trace_config_decimation_is_in_phys_range(float value)
+{
+    return ((value >= 1.0f) && (value <= 1000.0f));
+}
+
+int hdc_can_trace_trigger_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_trigger_t *src_p,
+    size_t size)
+{
+    uint32_t level;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
+    dst_p[1] |= pack_left_shift_u8(src_p->mode, 4u, 0xf0u);
+    dst_p[2] |= pack_left_shift_u8(src_p->source, 0u, 0xffu);
+    dst_p[3] |= pack_left_shift_u8(src_p->pretrigger, 0u, 0xffu);
+    memcpy(&level, &src_p->level, sizeof(level));
+    dst_p[4] |= pack_left_shift_u32(level, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(level, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(level, 16u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(level, 24u, 0xffu);
+
+    return (8);
+}
+
+int hdc_can_trace_trigger_unpack(
+    struct hdc_can_trace_trigger_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint32_t level;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->mode = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
+    dst_p->source = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
+    dst_p->pretrigger = unpack_right_shift_u8(src_p[3], 0u, 0xffu);
+    level = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    level |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    level |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    level |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
+    memcpy(&dst_p->level, &level, sizeof(dst_p->level));
+
+    return (0);
+}
+
+int hdc_can_trace_trigger_init(struct hdc_can_trace_trigger_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct hdc_can_trace_trigger_t));
+
+    return 0;
+}
+
+uint8_t hdc_can_trace_trigger_crc_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_trigger_crc_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_trigger_crc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_trace_trigger_counter_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_trigger_counter_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool hdc_can_trace_trigger_counter_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 15.0f));
+}
+
+uint8_t hdc_can_trace_trigger_mode_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_trigger_mode_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_mode_is_in_range(uint8_t value)
+{
+    return (value <= 4u);
+}
+
+bool hdc_can_trace_trigger_mode_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4.0f));
+}
+
+uint8_t hdc_can_trace_trigger_source_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_trigger_source_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_source_is_in_range(uint8_t value)
+{
+    return (value <= 63u);
+}
+
+bool hdc_can_trace_trigger_source_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 63.0f));
+}
+
+uint8_t hdc_can_trace_trigger_pretrigger_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_trigger_pretrigger_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_pretrigger_is_in_range(uint8_t value)
+{
+    return (value <= 99u);
+}
+
+bool hdc_can_trace_trigger_pretrigger_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 99.0f));
+}
+
+float hdc_can_trace_trigger_level_encode(float value)
+{
+    return (float)(value);
+}
+
+float hdc_can_trace_trigger_level_decode(float value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_trigger_level_is_in_range(float value)
+{
+    return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+bool hdc_can_trace_trigger_level_is_in_phys_range(float value)
+{
+    return ((value >= -3.4e+38f) && (value <= 3.4e+38f));
+}
+
+int hdc_can_trace_read_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_read_t *src_p,
+    size_t size)
+{
+    if (size < 5u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 5);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
+    dst_p[1] |= pack_left_shift_u8(src_p->op, 4u, 0xf0u);
+    dst_p[2] |= pack_left_shift_u16(src_p->start, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->start, 8u, 0xffu);
+    dst_p[4] |= pack_left_shift_u8(src_p->count, 0u, 0xffu);
+
+    return (5);
+}
+
+int hdc_can_trace_read_unpack(
+    struct hdc_can_trace_read_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 5u) {
+        return (-EINVAL);
+    }
+
+    dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
+    dst_p->op = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
+    dst_p->start = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->start |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->count = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+
+    return (0);
+}
+
+int hdc_can_trace_read_init(struct hdc_can_trace_read_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct hdc_can_trace_read_t));
+
+    return 0;
+}
+
+uint8_t hdc_can_trace_read_crc_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_crc_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_crc_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_read_crc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_trace_read_counter_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_counter_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_counter_is_in_range(uint8_t value)
+{
+    return (value <= 15u);
+}
+
+bool hdc_can_trace_read_counter_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 15.0f));
+}
+
+uint8_t hdc_can_trace_read_op_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_op_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_op_is_in_range(uint8_t value)
+{
+    return (value <= 2u);
+}
+
+bool hdc_can_trace_read_op_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 2.0f));
+}
+
+uint16_t hdc_can_trace_read_start_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_start_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_start_is_in_range(uint16_t value)
+{
+    return (value <= 16383u);
+}
+
+bool hdc_can_trace_read_start_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16383.0f));
+}
+
+uint8_t hdc_can_trace_read_count_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_count_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_count_is_in_range(uint8_t value)
+{
+    return ((value >= 1u) && (value <= 8u));
+}
+
+bool hdc_can_trace_read_count_is_in_phys_range(float value)
+{
+    return ((value >= 1.0f) && (value <= 8.0f));
 }

@@ -55,7 +55,12 @@ extern "C" {
 #define HDC_CAN_TASK_SETPOINT_FRAME_ID (0x210u)
 #define HDC_CAN_DRIVE_STATUS_FRAME_ID (0x300u)
 #define HDC_CAN_PARAM_RESPONSE_FRAME_ID (0x580u)
+#define HDC_CAN_TRACE_DATA_FRAME_ID (0x5c0u)
+#define HDC_CAN_TRACE_STATUS_FRAME_ID (0x5c1u)
 #define HDC_CAN_PARAM_REQUEST_FRAME_ID (0x600u)
+#define HDC_CAN_TRACE_CONFIG_FRAME_ID (0x640u)
+#define HDC_CAN_TRACE_TRIGGER_FRAME_ID (0x641u)
+#define HDC_CAN_TRACE_READ_FRAME_ID (0x642u)
 
 /* Frame lengths in bytes. */
 #define HDC_CAN_EMERGENCY_STOP_LENGTH (3u)
@@ -68,7 +73,12 @@ extern "C" {
 #define HDC_CAN_TASK_SETPOINT_LENGTH (8u)
 #define HDC_CAN_DRIVE_STATUS_LENGTH (8u)
 #define HDC_CAN_PARAM_RESPONSE_LENGTH (8u)
+#define HDC_CAN_TRACE_DATA_LENGTH (8u)
+#define HDC_CAN_TRACE_STATUS_LENGTH (8u)
 #define HDC_CAN_PARAM_REQUEST_LENGTH (8u)
+#define HDC_CAN_TRACE_CONFIG_LENGTH (8u)
+#define HDC_CAN_TRACE_TRIGGER_LENGTH (8u)
+#define HDC_CAN_TRACE_READ_LENGTH (5u)
 
 /* Extended or standard frame types. */
 #define HDC_CAN_EMERGENCY_STOP_IS_EXTENDED (0)
@@ -81,7 +91,12 @@ extern "C" {
 #define HDC_CAN_TASK_SETPOINT_IS_EXTENDED (0)
 #define HDC_CAN_DRIVE_STATUS_IS_EXTENDED (0)
 #define HDC_CAN_PARAM_RESPONSE_IS_EXTENDED (0)
+#define HDC_CAN_TRACE_DATA_IS_EXTENDED (0)
+#define HDC_CAN_TRACE_STATUS_IS_EXTENDED (0)
 #define HDC_CAN_PARAM_REQUEST_IS_EXTENDED (0)
+#define HDC_CAN_TRACE_CONFIG_IS_EXTENDED (0)
+#define HDC_CAN_TRACE_TRIGGER_IS_EXTENDED (0)
+#define HDC_CAN_TRACE_READ_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define HDC_CAN_SYNC_CYCLE_TIME_MS (1u)
@@ -100,22 +115,24 @@ extern "C" {
 #define HDC_CAN_EMERGENCY_STOP_REASON_WORKSPACE_LIMIT_CHOICE (4u)
 #define HDC_CAN_EMERGENCY_STOP_REASON_FORCE_LIMIT_CHOICE (5u)
 
-#define HDC_CAN_DRIVE_COMMAND_COMMAND_DISABLE_CHOICE (0u)
-#define HDC_CAN_DRIVE_COMMAND_COMMAND_ENABLE_CHOICE (1u)
+#define HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE (0u)
+#define HDC_CAN_DRIVE_COMMAND_COMMAND_ARM_CHOICE (1u)
 #define HDC_CAN_DRIVE_COMMAND_COMMAND_START_CHOICE (2u)
 #define HDC_CAN_DRIVE_COMMAND_COMMAND_CLEAR_FAULT_CHOICE (3u)
 
-#define HDC_CAN_TORQUE_CMD_DRIVE_STATE_DISABLED_CHOICE (0u)
+#define HDC_CAN_TORQUE_CMD_DRIVE_STATE_IDLE_CHOICE (0u)
 #define HDC_CAN_TORQUE_CMD_DRIVE_STATE_ARMED_CHOICE (1u)
 #define HDC_CAN_TORQUE_CMD_DRIVE_STATE_RUNNING_CHOICE (2u)
 #define HDC_CAN_TORQUE_CMD_DRIVE_STATE_FAULT_CHOICE (3u)
 #define HDC_CAN_TORQUE_CMD_DRIVE_STATE_ESTOP_CHOICE (4u)
+#define HDC_CAN_TORQUE_CMD_DRIVE_STATE_BOOT_CHOICE (5u)
 
-#define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_DISABLED_CHOICE (0u)
+#define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_IDLE_CHOICE (0u)
 #define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_ARMED_CHOICE (1u)
 #define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_RUNNING_CHOICE (2u)
 #define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_FAULT_CHOICE (3u)
 #define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_ESTOP_CHOICE (4u)
+#define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_BOOT_CHOICE (5u)
 
 #define HDC_CAN_PARAM_RESPONSE_STATUS_OK_CHOICE (0u)
 #define HDC_CAN_PARAM_RESPONSE_STATUS_UNKNOWN_PARAM_CHOICE (1u)
@@ -125,11 +142,32 @@ extern "C" {
 #define HDC_CAN_PARAM_RESPONSE_STATUS_STORAGE_ERROR_CHOICE (5u)
 #define HDC_CAN_PARAM_RESPONSE_STATUS_BAD_OP_CHOICE (6u)
 #define HDC_CAN_PARAM_RESPONSE_STATUS_BAD_VALUE_CHOICE (7u)
+#define HDC_CAN_PARAM_RESPONSE_STATUS_INVALID_CONFIG_CHOICE (8u)
+
+#define HDC_CAN_TRACE_STATUS_STATE_IDLE_CHOICE (0u)
+#define HDC_CAN_TRACE_STATUS_STATE_WAITING_CHOICE (1u)
+#define HDC_CAN_TRACE_STATUS_STATE_RECORDING_CHOICE (2u)
+#define HDC_CAN_TRACE_STATUS_STATE_DONE_CHOICE (3u)
+
+#define HDC_CAN_TRACE_STATUS_RESULT_OK_CHOICE (0u)
+#define HDC_CAN_TRACE_STATUS_RESULT_BAD_ARGUMENT_CHOICE (1u)
+#define HDC_CAN_TRACE_STATUS_RESULT_BUSY_CHOICE (2u)
+#define HDC_CAN_TRACE_STATUS_RESULT_NO_DATA_CHOICE (3u)
 
 #define HDC_CAN_PARAM_REQUEST_OP_READ_CHOICE (0u)
 #define HDC_CAN_PARAM_REQUEST_OP_WRITE_CHOICE (1u)
 #define HDC_CAN_PARAM_REQUEST_OP_SAVE_CHOICE (2u)
 #define HDC_CAN_PARAM_REQUEST_OP_RESTORE_DEFAULTS_CHOICE (3u)
+
+#define HDC_CAN_TRACE_TRIGGER_MODE_IMMEDIATE_CHOICE (0u)
+#define HDC_CAN_TRACE_TRIGGER_MODE_RISING_CHOICE (1u)
+#define HDC_CAN_TRACE_TRIGGER_MODE_FALLING_CHOICE (2u)
+#define HDC_CAN_TRACE_TRIGGER_MODE_STEP_CHOICE (3u)
+#define HDC_CAN_TRACE_TRIGGER_MODE_FAULT_CHOICE (4u)
+
+#define HDC_CAN_TRACE_READ_OP_STATUS_CHOICE (0u)
+#define HDC_CAN_TRACE_READ_OP_READ_CHOICE (1u)
+#define HDC_CAN_TRACE_READ_OP_ABORT_CHOICE (2u)
 
 /* Frame Names. */
 #define HDC_CAN_EMERGENCY_STOP_NAME "EMERGENCY_STOP"
@@ -142,7 +180,12 @@ extern "C" {
 #define HDC_CAN_TASK_SETPOINT_NAME "TASK_SETPOINT"
 #define HDC_CAN_DRIVE_STATUS_NAME "DRIVE_STATUS"
 #define HDC_CAN_PARAM_RESPONSE_NAME "PARAM_RESPONSE"
+#define HDC_CAN_TRACE_DATA_NAME "TRACE_DATA"
+#define HDC_CAN_TRACE_STATUS_NAME "TRACE_STATUS"
 #define HDC_CAN_PARAM_REQUEST_NAME "PARAM_REQUEST"
+#define HDC_CAN_TRACE_CONFIG_NAME "TRACE_CONFIG"
+#define HDC_CAN_TRACE_TRIGGER_NAME "TRACE_TRIGGER"
+#define HDC_CAN_TRACE_READ_NAME "TRACE_READ"
 
 /* Signal Names. */
 #define HDC_CAN_EMERGENCY_STOP_CRC_NAME "crc"
@@ -190,11 +233,41 @@ extern "C" {
 #define HDC_CAN_PARAM_RESPONSE_STATUS_NAME "status"
 #define HDC_CAN_PARAM_RESPONSE_PARAM_ID_NAME "param_id"
 #define HDC_CAN_PARAM_RESPONSE_VALUE_NAME "value"
+#define HDC_CAN_TRACE_DATA_CRC_NAME "crc"
+#define HDC_CAN_TRACE_DATA_COUNTER_NAME "counter"
+#define HDC_CAN_TRACE_DATA_INDEX_NAME "index"
+#define HDC_CAN_TRACE_DATA_VALUE_NAME "value"
+#define HDC_CAN_TRACE_STATUS_CRC_NAME "crc"
+#define HDC_CAN_TRACE_STATUS_COUNTER_NAME "counter"
+#define HDC_CAN_TRACE_STATUS_STATE_NAME "state"
+#define HDC_CAN_TRACE_STATUS_CHANNELS_NAME "channels"
+#define HDC_CAN_TRACE_STATUS_RESULT_NAME "result"
+#define HDC_CAN_TRACE_STATUS_RECORDED_NAME "recorded"
+#define HDC_CAN_TRACE_STATUS_TRIGGER_SAMPLE_NAME "trigger_sample"
 #define HDC_CAN_PARAM_REQUEST_CRC_NAME "crc"
 #define HDC_CAN_PARAM_REQUEST_COUNTER_NAME "counter"
 #define HDC_CAN_PARAM_REQUEST_OP_NAME "op"
 #define HDC_CAN_PARAM_REQUEST_PARAM_ID_NAME "param_id"
 #define HDC_CAN_PARAM_REQUEST_VALUE_NAME "value"
+#define HDC_CAN_TRACE_CONFIG_CRC_NAME "crc"
+#define HDC_CAN_TRACE_CONFIG_COUNTER_NAME "counter"
+#define HDC_CAN_TRACE_CONFIG_CHANNELS_NAME "channels"
+#define HDC_CAN_TRACE_CONFIG_SIGNAL1_NAME "signal1"
+#define HDC_CAN_TRACE_CONFIG_SIGNAL2_NAME "signal2"
+#define HDC_CAN_TRACE_CONFIG_SIGNAL3_NAME "signal3"
+#define HDC_CAN_TRACE_CONFIG_SIGNAL4_NAME "signal4"
+#define HDC_CAN_TRACE_CONFIG_DECIMATION_NAME "decimation"
+#define HDC_CAN_TRACE_TRIGGER_CRC_NAME "crc"
+#define HDC_CAN_TRACE_TRIGGER_COUNTER_NAME "counter"
+#define HDC_CAN_TRACE_TRIGGER_MODE_NAME "mode"
+#define HDC_CAN_TRACE_TRIGGER_SOURCE_NAME "source"
+#define HDC_CAN_TRACE_TRIGGER_PRETRIGGER_NAME "pretrigger"
+#define HDC_CAN_TRACE_TRIGGER_LEVEL_NAME "level"
+#define HDC_CAN_TRACE_READ_CRC_NAME "crc"
+#define HDC_CAN_TRACE_READ_COUNTER_NAME "counter"
+#define HDC_CAN_TRACE_READ_OP_NAME "op"
+#define HDC_CAN_TRACE_READ_START_NAME "start"
+#define HDC_CAN_TRACE_READ_COUNT_NAME "count"
 
 /**
  * Signals in message EMERGENCY_STOP.
@@ -666,7 +739,7 @@ struct hdc_can_param_response_t {
     /**
      * Result of the request.
      *
-     * Range: 0..15 (0..15 -)
+     * Range: 0..8 (0..8 -)
      * Scale: 1
      * Offset: 0
      */
@@ -689,6 +762,123 @@ struct hdc_can_param_response_t {
      * Offset: 0
      */
     float value;
+};
+
+/**
+ * Signals in message TRACE_DATA.
+ *
+ * Trace buffer read-out, event: one recorded value per frame, in answer to TRACE_READ.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct hdc_can_trace_data_t {
+    /**
+     * E2E profile 2 CRC-8 (AUTOSAR, poly 0x2F).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Position in the capture, time order, channel-interleaved (sample = index / channels).
+     *
+     * Range: 0..4095 (0..4095 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t index;
+
+    /**
+     * Recorded value (IEEE float32, the signal's unit, protocol/trace.toml).
+     *
+     * Range: -3.4e+38..3.4e+38 (-3.4e+38..3.4e+38 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    float value;
+};
+
+/**
+ * Signals in message TRACE_STATUS.
+ *
+ * Trace buffer status, event: in answer to every TRACE_* request and when a capture completes.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct hdc_can_trace_status_t {
+    /**
+     * E2E profile 2 CRC-8 (AUTOSAR, poly 0x2F).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Capture state.
+     *
+     * Range: 0..3 (0..3 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t state;
+
+    /**
+     * Channels of the capture.
+     *
+     * Range: 0..4 (0..4 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t channels;
+
+    /**
+     * Result of the request this answers (OK for an event).
+     *
+     * Range: 0..3 (0..3 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t result;
+
+    /**
+     * Samples per channel in the buffer (readable when DONE or IDLE).
+     *
+     * Range: 0..4096 (0..4096 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t recorded;
+
+    /**
+     * Sample index of the trigger in the capture.
+     *
+     * Range: 0..4096 (0..4096 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t trigger_sample;
 };
 
 /**
@@ -743,6 +933,204 @@ struct hdc_can_param_request_t {
      * Offset: 0
      */
     float value;
+};
+
+/**
+ * Signals in message TRACE_CONFIG.
+ *
+ * Trace buffer set-up, event: channels, the signal of each (protocol/trace.toml indices) and the decimation. Refused while a capture runs.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct hdc_can_trace_config_t {
+    /**
+     * E2E profile 2 CRC-8 (AUTOSAR, poly 0x2F).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Number of channels, 1..4; the 4096-value buffer is shared.
+     *
+     * Range: 1..4 (1..4 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t channels;
+
+    /**
+     * Signal index of channel 1.
+     *
+     * Range: 0..63 (0..63 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t signal1;
+
+    /**
+     * Signal index of channel 2 (ignored beyond channels).
+     *
+     * Range: 0..63 (0..63 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t signal2;
+
+    /**
+     * Signal index of channel 3.
+     *
+     * Range: 0..63 (0..63 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t signal3;
+
+    /**
+     * Signal index of channel 4.
+     *
+     * Range: 0..63 (0..63 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t signal4;
+
+    /**
+     * Record every n-th joint tick.
+     *
+     * Range: 1..1000 (1..1000 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t decimation;
+};
+
+/**
+ * Signals in message TRACE_TRIGGER.
+ *
+ * Trace trigger, event: sets the trigger and arms a capture.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct hdc_can_trace_trigger_t {
+    /**
+     * E2E profile 2 CRC-8 (AUTOSAR, poly 0x2F).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Trigger mode.
+     *
+     * Range: 0..4 (0..4 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t mode;
+
+    /**
+     * Signal index the trigger watches.
+     *
+     * Range: 0..63 (0..63 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t source;
+
+    /**
+     * Part of the capture before the trigger, percent.
+     *
+     * Range: 0..99 (0..99 %)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t pretrigger;
+
+    /**
+     * Trigger level (RISING/FALLING) or step size (STEP), the source's unit (IEEE float32).
+     *
+     * Range: -3.4e+38..3.4e+38 (-3.4e+38..3.4e+38 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    float level;
+};
+
+/**
+ * Signals in message TRACE_READ.
+ *
+ * Trace read-out and control, event.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct hdc_can_trace_read_t {
+    /**
+     * E2E profile 2 CRC-8 (AUTOSAR, poly 0x2F).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t crc;
+
+    /**
+     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     *
+     * Range: 0..15 (0..15 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t counter;
+
+    /**
+     * Operation.
+     *
+     * Range: 0..2 (0..2 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t op;
+
+    /**
+     * READ: first value index.
+     *
+     * Range: 0..16383 (0..16383 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t start;
+
+    /**
+     * READ: number of values (TRACE_DATA frames), 1..8.
+     *
+     * Range: 1..8 (1..8 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t count;
 };
 
 /**
@@ -2916,6 +3304,520 @@ bool hdc_can_param_response_value_is_in_range(float value);
 bool hdc_can_param_response_value_is_in_phys_range(float value);
 
 /**
+ * Pack message TRACE_DATA.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int hdc_can_trace_data_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_data_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TRACE_DATA.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int hdc_can_trace_data_unpack(
+    struct hdc_can_trace_data_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TRACE_DATA.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int hdc_can_trace_data_init(struct hdc_can_trace_data_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_data_crc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_data_crc_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_crc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_data_counter_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_data_counter_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_counter_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_data_index_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_data_index_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_index_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_index_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+float hdc_can_trace_data_value_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_data_value_decode(float value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_value_is_in_range(float value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_data_value_is_in_phys_range(float value);
+
+/**
+ * Pack message TRACE_STATUS.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int hdc_can_trace_status_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_status_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TRACE_STATUS.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int hdc_can_trace_status_unpack(
+    struct hdc_can_trace_status_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TRACE_STATUS.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int hdc_can_trace_status_init(struct hdc_can_trace_status_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_status_crc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_crc_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_crc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_status_counter_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_counter_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_counter_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_status_state_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_state_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_state_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_state_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_status_channels_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_channels_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_channels_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_channels_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_status_result_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_result_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_result_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_result_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_status_recorded_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_recorded_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_recorded_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_recorded_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_status_trigger_sample_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_status_trigger_sample_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_trigger_sample_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_status_trigger_sample_is_in_phys_range(float value);
+
+/**
  * Pack message PARAM_REQUEST.
  *
  * @param[out] dst_p Buffer to pack the message into.
@@ -3151,6 +4053,877 @@ bool hdc_can_param_request_value_is_in_range(float value);
  * @return true if in range, false otherwise.
  */
 bool hdc_can_param_request_value_is_in_phys_range(float value);
+
+/**
+ * Pack message TRACE_CONFIG.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int hdc_can_trace_config_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_config_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TRACE_CONFIG.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int hdc_can_trace_config_unpack(
+    struct hdc_can_trace_config_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TRACE_CONFIG.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int hdc_can_trace_config_init(struct hdc_can_trace_config_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_crc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_crc_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_crc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_counter_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_counter_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_counter_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_channels_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_channels_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_channels_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_channels_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_signal1_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_signal1_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal1_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal1_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_signal2_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_signal2_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal2_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal2_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_signal3_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_signal3_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal3_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal3_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_config_signal4_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_signal4_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal4_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_signal4_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_config_decimation_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_config_decimation_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_decimation_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_config_decimation_is_in_phys_range(float value);
+
+/**
+ * Pack message TRACE_TRIGGER.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int hdc_can_trace_trigger_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_trigger_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TRACE_TRIGGER.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int hdc_can_trace_trigger_unpack(
+    struct hdc_can_trace_trigger_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TRACE_TRIGGER.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int hdc_can_trace_trigger_init(struct hdc_can_trace_trigger_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_trigger_crc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_crc_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_crc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_trigger_counter_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_counter_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_counter_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_trigger_mode_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_mode_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_mode_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_mode_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_trigger_source_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_source_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_source_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_source_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_trigger_pretrigger_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_pretrigger_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_pretrigger_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_pretrigger_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+float hdc_can_trace_trigger_level_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_trigger_level_decode(float value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_level_is_in_range(float value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_trigger_level_is_in_phys_range(float value);
+
+/**
+ * Pack message TRACE_READ.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int hdc_can_trace_read_pack(
+    uint8_t *dst_p,
+    const struct hdc_can_trace_read_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TRACE_READ.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int hdc_can_trace_read_unpack(
+    struct hdc_can_trace_read_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TRACE_READ.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int hdc_can_trace_read_init(struct hdc_can_trace_read_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_read_crc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_crc_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_crc_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_crc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_read_counter_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_counter_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_counter_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_counter_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_read_op_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_op_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_op_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_op_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_read_start_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_start_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_start_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_start_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_trace_read_count_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_count_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_count_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_count_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

@@ -19,10 +19,15 @@ typedef enum hdc_can_frame_id {
     HDC_CAN_ID_TASK_SETPOINT = 0x210,
     HDC_CAN_ID_DRIVE_STATUS = 0x300,
     HDC_CAN_ID_PARAM_RESPONSE = 0x580,
-    HDC_CAN_ID_PARAM_REQUEST = 0x600
+    HDC_CAN_ID_TRACE_DATA = 0x5C0,
+    HDC_CAN_ID_TRACE_STATUS = 0x5C1,
+    HDC_CAN_ID_PARAM_REQUEST = 0x600,
+    HDC_CAN_ID_TRACE_CONFIG = 0x640,
+    HDC_CAN_ID_TRACE_TRIGGER = 0x641,
+    HDC_CAN_ID_TRACE_READ = 0x642
 } hdc_can_frame_id_t;
 
-enum { HDC_CAN_E2E_FRAME_COUNT = 11 };
+enum { HDC_CAN_E2E_FRAME_COUNT = 16 };
 
 /* The E2E configuration of a frame ID, or NULL if the ID is not in the DBC. */
 const hdc_e2e_p02_config_t *hdc_can_e2e_config(uint32_t frame_id);

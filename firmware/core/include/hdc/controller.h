@@ -93,6 +93,12 @@ typedef struct {
 hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
                                const hdc_measurement *initial);
 
+/* New gains for a running controller (the tuning console's live writes), its state kept: the
+ * integrators, q-dot_d(t), the delay line and the task schedule go on as they were. Only
+ * gains, limits and B0 may differ from the running configuration: a change of rates, task
+ * selection, law, nominal model, arm or surface returns HDC_E_RETUNE and changes nothing. */
+hdc_status hdc_controller_retune(hdc_controller *ctl, const hdc_config *cfg);
+
 /* One joint tick (running the task tick when due). On a non-finite input it returns
  * HDC_E_NOT_FINITE, commands zero torque and leaves the controller state as it was. */
 hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,

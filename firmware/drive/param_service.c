@@ -1,0 +1,193 @@
+#include "param_service.h"
+
+#define SYNC_CYCLE_MODULUS 60000U            /* HDC_SYNC_CYCLE_MODULUS of drive.h */
+#define TORQUE_WIRE_LIMIT HDC_R(655.0)       /* the TORQUE_CMD signal's range, N m */
+
+hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value)
+{
+    if (info == 0) {
+        return HDC_PARAM_E_UNKNOWN;
+    }
+    if (!(value == value) || value > 3.4e38f || value < -3.4e38f) {
+        return HDC_PARAM_E_VALUE; /* NaN or infinite */
+    }
+    if (info->type != (uint8_t)HDC_PARAM_TYPE_F32 && value != (float)(int32_t)value) {
+        return HDC_PARAM_E_VALUE; /* integers, bools and enums travel as whole floats */
+    }
+    if (value < info->min || value > info->max) {
+        return HDC_PARAM_E_RANGE;
+    }
+    return HDC_PARAM_OK;
+}
+
+hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *limits)
+{
+    unsigned i;
+    const hdc_status st = hdc_config_validate(cfg);
+    if (st != HDC_OK) {
+        return st;
+    }
+    if (limits == 0) {
+        return HDC_E_NULL;
+    }
+    if (hdc_arm_joint_count(&cfg->arm) != 2U) {
+        return HDC_E_ARM; /* the frame set carries two joints */
+    }
+    if ((SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
+        return HDC_E_JOINT_RATIO; /* task cycles must stay aligned across the SYNC wrap */
+    }
+    for (i = 0U; i < 2U; ++i) {
+        if (cfg->sliding.tau_max[i] > TORQUE_WIRE_LIMIT) {
+            return HDC_E_TORQUE_LIMIT;
+        }
+    }
+    return HDC_OK;
+}
+
+void hdc_params_defaults(hdc_config *cfg, hdc_drive_limits *limits)
+{
+    unsigned i;
+    hdc_config_paper_defaults(cfg);
+    for (i = 0U; i < (unsigned)HDC_PARAM_COUNT; ++i) {
+        const hdc_param_info *info = hdc_param_info_at(i);
+        if (info != 0 && (info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) == 0U) {
+            (void)hdc_param_put(cfg, limits, info->id, info->def);
+        }
+    }
+    hdc_config_derive_gains(cfg);
+}
+
+hdc_param_result hdc_params_write(hdc_config *cfg, hdc_drive_limits *limits, uint16_t id,
+                                  float value, hdc_status *why)
+{
+    hdc_config next = *cfg;
+    hdc_drive_limits next_limits = *limits;
+    const hdc_param_info *info = hdc_param_find(id);
+    hdc_param_result r;
+    hdc_status st;
+    if (info == 0) {
+        return HDC_PARAM_E_UNKNOWN;
+    }
+    if ((info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U) {
+        return HDC_PARAM_E_READ_ONLY;
+    }
+    r = hdc_param_check_value(info, value);
+    if (r != HDC_PARAM_OK) {
+        return r;
+    }
+    (void)hdc_param_put(&next, &next_limits, id, value);
+    hdc_config_derive_gains(&next);
+    st = hdc_params_validate(&next, &next_limits);
+    if (why != 0) {
+        *why = st;
+    }
+    if (st != HDC_OK) {
+        return HDC_PARAM_E_CONFIG;
+    }
+    *cfg = next;
+    *limits = next_limits;
+    return HDC_PARAM_OK;
+}
+
+static void put_u16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)(v & 0xFFU);
+    p[1] = (uint8_t)(v >> 8);
+}
+
+static uint16_t get_u16(const uint8_t *p)
+{
+    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+}
+
+/* float32 <-> little-endian bytes through its bit pattern (no type punning through pointers) */
+static void put_f32(uint8_t *p, float v)
+{
+    union { float f; uint32_t u; } bits;
+    bits.f = v;
+    p[0] = (uint8_t)(bits.u & 0xFFU);
+    p[1] = (uint8_t)((bits.u >> 8) & 0xFFU);
+    p[2] = (uint8_t)((bits.u >> 16) & 0xFFU);
+    p[3] = (uint8_t)(bits.u >> 24);
+}
+
+static float get_f32(const uint8_t *p)
+{
+    union { float f; uint32_t u; } bits;
+    bits.u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16)
+             | ((uint32_t)p[3] << 24);
+    return bits.f;
+}
+
+uint32_t hdc_params_serialise(const hdc_config *cfg, const hdc_drive_limits *limits,
+                              uint8_t *buf, uint32_t cap)
+{
+    unsigned i;
+    uint32_t n = 0U;
+    uint32_t at = 4U;
+    if (cfg == 0 || limits == 0 || buf == 0 || cap < (uint32_t)HDC_PARAMS_STORED_BYTES) {
+        return 0U;
+    }
+    for (i = 0U; i < (unsigned)HDC_PARAM_COUNT; ++i) {
+        const hdc_param_info *info = hdc_param_info_at(i);
+        float v;
+        if (info != 0 && hdc_param_get(cfg, limits, info->id, &v)) {
+            put_u16(&buf[at], info->id);
+            put_f32(&buf[at + 2U], v);
+            at += 6U;
+            n++;
+        }
+    }
+    put_u16(&buf[0], (uint16_t)HDC_PARAM_TABLE_ID);
+    put_u16(&buf[2], (uint16_t)n);
+    return at;
+}
+
+hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_config *cfg,
+                                        hdc_drive_limits *limits, uint16_t *skipped,
+                                        hdc_status *why)
+{
+    hdc_config next;
+    hdc_drive_limits next_limits;
+    uint16_t count, i, unknown = 0U;
+    hdc_status st;
+    if (buf == 0 || cfg == 0 || limits == 0 || len < 4U) {
+        return HDC_PARAM_E_VALUE;
+    }
+    count = get_u16(&buf[2]);
+    if ((uint32_t)count * 6U + 4U > len) {
+        return HDC_PARAM_E_VALUE; /* the header promises more than the payload holds */
+    }
+    next = *cfg;
+    next_limits = *limits;
+    for (i = 0U; i < count; ++i) {
+        const uint8_t *e = &buf[4U + 6U * (uint32_t)i];
+        const uint16_t id = get_u16(e);
+        const float v = get_f32(&e[2]);
+        const hdc_param_info *info = hdc_param_find(id);
+        hdc_param_result r;
+        if (info == 0 || (info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U) {
+            unknown++;
+            continue;
+        }
+        r = hdc_param_check_value(info, v);
+        if (r != HDC_PARAM_OK) {
+            return r;
+        }
+        (void)hdc_param_put(&next, &next_limits, id, v);
+    }
+    hdc_config_derive_gains(&next);
+    st = hdc_params_validate(&next, &next_limits);
+    if (why != 0) {
+        *why = st;
+    }
+    if (st != HDC_OK) {
+        return HDC_PARAM_E_CONFIG;
+    }
+    *cfg = next;
+    *limits = next_limits;
+    if (skipped != 0) {
+        *skipped = unknown;
+    }
+    return HDC_PARAM_OK;
+}
