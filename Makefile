@@ -46,21 +46,24 @@ LINUX_SRCS := $(sort $(wildcard firmware/ports/linux/*.c))
 $(NATIVE)/hdc-drive: $(LINUX_SRCS) $(LIB_SRCS) $(FW_HDRS) $(wildcard firmware/ports/linux/*.h) | $(NATIVE)
 	$(CC) $(WARN) $(FPFLAGS) -O2 $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) $(LIB_SRCS) -o $@ -lm
 
-# The same sources build in float32 (the target's type) and in double (reference).
-$(NATIVE)/libhdc_f32.so: $(LIB_SRCS) $(FW_HDRS) | $(NATIVE)
-	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared $(INCLUDES) $(LIB_SRCS) -o $@ -lm
+# The same sources build in float32 (the target's type) and in double (reference). The
+# library carries the Linux port's file-backed flash too, so the in-process drive keeps its
+# parameter store in a file exactly like hdc-drive.
+SO_SRCS    := $(LIB_SRCS) firmware/ports/linux/flash_file.c
+$(NATIVE)/libhdc_f32.so: $(SO_SRCS) $(FW_HDRS) firmware/ports/linux/flash_file.h | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared $(INCLUDES) -Ifirmware/ports/linux $(SO_SRCS) -o $@ -lm
 
-$(NATIVE)/libhdc_f64.so: $(LIB_SRCS) $(FW_HDRS) | $(NATIVE)
-	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared -DHDC_REAL_DOUBLE=1 $(INCLUDES) $(LIB_SRCS) -o $@ -lm
+$(NATIVE)/libhdc_f64.so: $(SO_SRCS) $(FW_HDRS) firmware/ports/linux/flash_file.h | $(NATIVE)
+	$(CC) $(WARN) $(FPFLAGS) -O2 -fPIC -shared -DHDC_REAL_DOUBLE=1 $(INCLUDES) -Ifirmware/ports/linux $(SO_SRCS) -o $@ -lm
 
 # cffi's cdef is the public API header run through the preprocessor with empty
 # stand-ins for the standard headers (cffi knows their types itself).
-$(NATIVE)/hdc_f32.cdef: $(FW_HDRS) | $(NATIVE)
-	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -DHDC_CDEF=1 \
+$(NATIVE)/hdc_f32.cdef: $(FW_HDRS) firmware/ports/linux/flash_file.h | $(NATIVE)
+	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -Ifirmware/ports/linux -DHDC_CDEF=1 \
 	    firmware/ports/cffi/hdc_api.h -o $@
 
-$(NATIVE)/hdc_f64.cdef: $(FW_HDRS) | $(NATIVE)
-	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -DHDC_CDEF=1 \
+$(NATIVE)/hdc_f64.cdef: $(FW_HDRS) firmware/ports/linux/flash_file.h | $(NATIVE)
+	$(CC) -E -P -nostdinc -Ifirmware/ports/cffi/cdef_include $(INCLUDES) -Ifirmware/ports/linux -DHDC_CDEF=1 \
 	    -DHDC_REAL_DOUBLE=1 firmware/ports/cffi/hdc_api.h -o $@
 
 $(NATIVE) $(ARMBUILD):

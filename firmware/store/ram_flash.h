@@ -20,6 +20,11 @@ typedef struct {
     bool powered;           /* false once cut: every op fails with HDC_FLASH_E_IO */
     uint32_t erases;        /* counters, for wear figures */
     uint32_t programs;
+    uint32_t page_size;     /* geometry, set by init: the ops get only this struct as ctx */
+    uint32_t write_unit;
+    hdc_flash_ops ops;      /* what flash->ops points to: kept here, not in a const table,
+                             * which PIC builds put in relocated data (.data.rel.ro) that
+                             * the no-mutable-globals code rule rejects */
 } hdc_ram_flash;
 
 /* Erased medium of page_count pages; fills *flash to use it. False if it does not fit. */

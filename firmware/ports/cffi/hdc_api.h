@@ -30,4 +30,7 @@
 #include "param_store.h"
 #include "ram_flash.h"
 
+/* The Linux port's file-backed flash (the library is native only) */
+#include "flash_file.h"
+
 #endif

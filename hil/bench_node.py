@@ -1,0 +1,191 @@
+"""The HIL bench as a free-running CAN node: the emulated arm, force sensor and contact, and
+the cycle master, on any python-can bus, for people and tools that play the host themselves
+(the tuning console; a real host program).
+
+Unlike hil.bench.Bench (which also plays the host and runs one scripted task in simulated
+time), the node runs until stopped and sends only what the plant side sends: per joint cycle
+k the joint measurements (and in task cycles the force reading), then SYNC(k); it waits for
+TORQUE_CMD(k) and integrates one joint period with it. It is paced: never faster than
+`speed` x real time, slower when the machine cannot keep up (every cycle still waits for its
+torque, so the results do not depend on the pace). Set-points and commands come from the host.
+
+The emulated brakes hold the arm unless the drive reports RUNNING. When the drive drops back
+to IDLE after a run, the bench puts the arm back at the task's start pose (an operator
+re-homing the arm), so the next run starts where the task file says.
+
+    python -m hil.bench_node --interface socketcan --channel vcan0 [--scenario FILE]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import can
+
+from host.protocol import FrameRejected, Protocol, ProtocolError
+
+from .contact_plant import ContactPlant
+from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+
+SYNC_MODULUS = 60000
+RUNNING, IDLE = 2, 0
+
+
+@dataclass
+class NodeStats:
+    cycles: int = 0
+    lost_torques: int = 0
+    runs: int = 0                 # times the drive went RUNNING
+    e2e_rejects: int = 0
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    drive_state: int = -1
+    history: list[str] = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+
+class PlantNode:
+    """The plant side of the bus, in its own thread (start/stop) or in the caller's (run)."""
+
+    def __init__(self, scenario: Scenario, bus: can.BusABC, *, speed: float = 1.0,
+                 reply_timeout_s: float = 0.05) -> None:
+        if not speed > 0:
+            raise ValueError("speed must be > 0 (1.0 = real time)")
+        self.scenario = scenario
+        self.bus = bus
+        self.speed = speed
+        self.reply_timeout_s = reply_timeout_s
+        self.proto = Protocol()
+        self.tj = scenario.controller.joint_period
+        self.ratio = scenario.controller.joint_ratio
+        self.plant = ContactPlant.from_scenario(scenario)
+        self.stats = NodeStats()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._was_running = False
+
+    # ------------------------------------------------------------------ life
+    def start(self) -> PlantNode:
+        self._thread = threading.Thread(target=self.run, name="plant-node", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+    def rehome(self) -> None:
+        """Back to the task's start pose, at rest, in contact."""
+        self.plant = ContactPlant.from_scenario(self.scenario)
+
+    # ------------------------------------------------------------------ loop
+    def _send(self, name: str, signals: dict[str, float]) -> None:
+        self.bus.send(self.proto.encode(name, signals))
+
+    def _await_torque(self, cycle: int) -> dict[str, float] | None:
+        deadline = time.monotonic() + self.reply_timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.bus.recv(timeout=remaining)
+            if msg is None:
+                return None
+            if msg.arbitration_id != self.proto.message("TORQUE_CMD").frame_id:
+                continue  # the host's and the drive's other frames are not the plant's business
+            try:
+                rx = self.proto.decode(msg)
+            except FrameRejected:
+                self.stats.e2e_rejects += 1
+                continue
+            except ProtocolError:
+                continue
+            if int(rx.signals["cycle"]) == cycle:
+                return rx.signals
+        return None
+
+    def run(self) -> None:
+        wall0 = time.monotonic()
+        k = 0
+        while not self._stop.is_set():
+            cycle = k % SYNC_MODULUS
+            m = self.plant.measure()
+            if cycle % self.ratio == 0:
+                self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})
+            self._send("JOINT1_MEAS", {"position": float(m.q[0]), "velocity": float(m.qdot[0])})
+            self._send("JOINT2_MEAS", {"position": float(m.q[1]), "velocity": float(m.qdot[1])})
+            self._send("SYNC", {"cycle": cycle})
+            reply = self._await_torque(cycle)
+            state = int(reply["drive_state"]) if reply is not None else -1
+            if reply is None:
+                self.stats.lost_torques += 1
+            self._track_state(state)
+            if state == RUNNING:
+                try:
+                    self.plant.step([reply["tau1"], reply["tau2"]], self.tj)
+                except ValueError:
+                    pass  # a torque the plant refuses is not applied: brakes stay on
+            k += 1
+            self.stats.cycles = k
+            self.stats.sim_time_s = k * self.tj
+            # pace: cycle k+1 may not start before (k+1) tj / speed of wall time
+            ahead = wall0 + k * self.tj / self.speed - time.monotonic()
+            if ahead > 0:
+                time.sleep(ahead)
+            self.stats.wall_time_s = time.monotonic() - wall0
+
+    def _track_state(self, state: int) -> None:
+        if state != self.stats.drive_state:
+            self.stats.history.append(f"{self.stats.sim_time_s:.3f}s: {state}")
+            del self.stats.history[:-20]
+        if state == RUNNING and not self._was_running:
+            self.stats.runs += 1
+            self._was_running = True
+        elif state == IDLE and self._was_running:
+            self._was_running = False
+            self.rehome()
+        elif state not in (RUNNING, -1):
+            # brakes on; after a fault or stop the arm stays where it is until IDLE
+            pass
+        self.stats.drive_state = state
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="The HIL bench's plant as a CAN node "
+                                     "(cycle master; the host sends set-points and commands).")
+    parser.add_argument("--interface", default="socketcan", help="python-can interface")
+    parser.add_argument("--channel", default="vcan0")
+    parser.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
+    parser.add_argument("--speed", type=float, default=1.0,
+                        help="at most this many times real time (default 1.0)")
+    parser.add_argument("--reply-timeout", type=float, default=0.05,
+                        help="seconds to wait for each TORQUE_CMD")
+    args = parser.parse_args(argv)
+    try:
+        bus = can.Bus(interface=args.interface, channel=args.channel)
+    except (can.CanError, OSError, ValueError) as e:
+        print(f"bench_node: cannot open {args.interface} {args.channel}: {e}", file=sys.stderr)
+        return 2
+    node = PlantNode(load_scenario(args.scenario), bus, speed=args.speed,
+                     reply_timeout_s=args.reply_timeout)
+    print(f"bench_node: plant on {args.interface} {args.channel}, joint period "
+          f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time", file=sys.stderr, flush=True)
+    try:
+        node.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bus.shutdown()
+        s = node.stats
+        print(f"bench_node: {s.cycles} cycles, {s.lost_torques} torques lost, {s.runs} runs, "
+              f"real-time factor {s.real_time_factor:.2f}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

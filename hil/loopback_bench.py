@@ -1,0 +1,94 @@
+"""The whole bench in this process, for a console or a test with no CAN hardware and no vcan:
+a python-can virtual bus, the drive firmware on it (loaded with cffi, booting from a file-
+backed parameter store like hdc-drive does) and the free-running plant node.
+
+    with LoopbackBench(store_path=Path("out/console/store.bin")) as bench:
+        bus = bench.connect()          # a python-can Bus for the host side
+"""
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+from typing import Any
+
+import can
+
+import drivecore
+
+from .bench_loopback import InProcessDrive
+from .bench_node import PlantNode
+from .scenario import DEFAULT_SCENARIO, load_scenario
+
+# The store's geometry on the STM32G474 (two 2 KiB pages, the last of the flash) and on Linux.
+STORE_PAGE_SIZE = 2048
+STORE_PAGES = 2
+
+_channels = itertools.count()
+
+
+class StoreError(RuntimeError):
+    """The parameter store file cannot be used; the message says why."""
+
+
+class LoopbackBench:
+    def __init__(self, *, scenario: Path = DEFAULT_SCENARIO, store_path: Path | None = None,
+                 speed: float = 1.0) -> None:
+        self.fw = drivecore.load("f32")
+        self.channel = f"hdc-loopback-{next(_channels)}"
+        self.scenario = load_scenario(scenario)
+        self.store_path = store_path
+        self.speed = speed
+        self._buses: list[can.BusABC] = []
+        self._flash_file: Any = None
+        self.drive: InProcessDrive | None = None
+        self.node: PlantNode | None = None
+
+    def _open_store(self) -> Any:
+        if self.store_path is None:
+            return None
+        ffi, lib = self.fw.ffi, self.fw.lib
+        self.store_path.parent.mkdir(parents=True, exist_ok=True)
+        self._flash_file = ffi.new("hdc_flash_file *")
+        flash = ffi.new("hdc_flash *")
+        rc = lib.hdc_flash_file_open(self._flash_file, flash, str(self.store_path).encode(),
+                                     STORE_PAGE_SIZE, STORE_PAGES)
+        if rc != 0:
+            raise StoreError(f"cannot use {self.store_path} as the parameter store (code {rc}): "
+                             f"it must be a {STORE_PAGE_SIZE * STORE_PAGES}-byte store file; "
+                             "delete it to start from defaults")
+        return flash
+
+    def _bus(self) -> can.BusABC:
+        bus = can.Bus(interface="virtual", channel=self.channel, receive_own_messages=False)
+        self._buses.append(bus)
+        return bus
+
+    def start(self) -> LoopbackBench:
+        from .bench_config import RunVariant, firmware_config
+        # the drive's configuration without a store: the scenario's; with one: what it holds
+        cfg = firmware_config(self.fw, self.scenario, RunVariant("console"))
+        self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store()).start()
+        self.node = PlantNode(self.scenario, self._bus(), speed=self.speed).start()
+        return self
+
+    def connect(self) -> can.BusABC:
+        """A new bus endpoint for the host side."""
+        return self._bus()
+
+    def stop(self) -> None:
+        if self.node is not None:
+            self.node.stop()
+        if self.drive is not None:
+            self.drive.stop()
+        if self._flash_file is not None:
+            self.fw.lib.hdc_flash_file_close(self._flash_file)
+            self._flash_file = None
+        for bus in self._buses:
+            bus.shutdown()
+        self._buses.clear()
+
+    def __enter__(self) -> LoopbackBench:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

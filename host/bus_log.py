@@ -1,0 +1,367 @@
+"""A recorded bus log -> decoded time series of every hdc.dbc signal, plus what the bus carried.
+
+    log = read_bus_log("run.blf")            # any format python-can's can.LogReader reads
+    t, f_d = log.series("TASK_SETPOINT", "f_d")
+    log.frames_by_message["TORQUE_CMD"], log.rejects_by_status, log.state_changes
+
+Every frame goes through host.protocol.Protocol.decode, so the E2E check (CRC, alive counter,
+length) is the same as live: a rejected frame is counted under its E2E status (a non-finite
+value under "NON_FINITE") and its signals are not used. Times are seconds since the first frame
+of the log (any frame, whatever its ID), taken from the frame timestamps as recorded.
+
+Drive-state names come from the DBC's value table of ``drive_state`` and fault-bit names from
+the control core's ``hdc_drive_fault`` enum (firmware/drive/drive.h), both read at run time.
+
+Bus load is the worst-case bit count of host.bus_budget.worst_case_bits (classic frame,
+11-bit ID, worst-case stuffing, interframe space) summed over every data or remote frame in
+the log, over the bit rate of the DBC times the log's duration. Frames with 29-bit IDs are
+counted with the same rule (an under-estimate; hdc.dbc uses 11-bit IDs only); CAN FD and
+error frames are not counted.
+"""
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import can
+import numpy as np
+from cantools.database.can import Database
+
+from host.bus_budget import worst_case_bits
+from host.protocol import FrameRejected, Protocol, ProtocolError, load_database
+
+DRIVE_NODE = "DRIVE"
+STATE_SIGNAL = "drive_state"
+STATE_SOURCES = ("DRIVE_STATUS", "TORQUE_CMD")   # frames that carry the drive state
+STATUS_MESSAGE = "DRIVE_STATUS"
+NON_FINITE = "NON_FINITE"                         # reject key of a frame with a NaN/inf value
+FAULT_HEADER = Path(__file__).resolve().parents[1] / "firmware" / "drive" / "drive.h"
+
+__all__ = [
+    "BusLogError", "LogFileNotFound", "UnsupportedLogFormat", "NoDriveFrames",
+    "Series", "StateChange", "FaultChange", "BusLoad", "RunLog",
+    "read_bus_log", "decode_messages", "supported_suffixes",
+    "drive_state_names", "state_name", "fault_bit_names", "fault_names",
+]
+
+
+# ----------------------------------------------------------------------------- errors
+class BusLogError(Exception):
+    """Base of the errors of this module; the message says what to do."""
+
+
+class LogFileNotFound(BusLogError, FileNotFoundError):
+    """The log file does not exist."""
+
+
+class UnsupportedLogFormat(BusLogError, ValueError):
+    """python-can has no reader for the file's suffix (the message lists those it has)."""
+
+
+class NoDriveFrames(BusLogError):
+    """The log holds no frame sent by the drive: not a recording of this drive's bus."""
+
+
+# ----------------------------------------------------------------------------- names
+def drive_state_names(db: Database | None = None) -> dict[int, str]:
+    """Value -> name of the drive state, from the DBC value table of DRIVE_STATUS.drive_state."""
+    db = db if db is not None else load_database()
+    signal = db.get_message_by_name(STATUS_MESSAGE).get_signal_by_name(STATE_SIGNAL)
+    return {int(k): str(v) for k, v in (signal.choices or {}).items()}
+
+
+def state_name(value: int, names: Mapping[int, str]) -> str:
+    """The DBC name of a drive-state value; a value without a name reads STATE_<n>."""
+    return names.get(int(value), f"STATE_{int(value)}")
+
+
+_FAULT_RE = re.compile(r"\bHDC_FAULT_([A-Z0-9_]+)\s*=\s*(0[xX][0-9A-Fa-f]+|\d+)")
+
+
+@lru_cache(maxsize=None)
+def fault_bit_names(header: Path = FAULT_HEADER) -> dict[int, str]:
+    """Bit mask -> name of DRIVE_STATUS.fault_bits, from the core's hdc_drive_fault enum
+    (HDC_FAULT_MEAS_LOST = 0x0001 -> {1: "MEAS_LOST"}). Empty when the header is not there:
+    every bit then reads BIT<n>."""
+    try:
+        text = header.read_text()
+    except OSError:
+        return {}
+    return {int(value, 0): name for name, value in _FAULT_RE.findall(text)}
+
+
+def fault_names(bits: int, table: Mapping[int, str] | None = None) -> tuple[str, ...]:
+    """Names of the set bits of a fault word, lowest bit first; unnamed bits read BIT<n>."""
+    table = fault_bit_names() if table is None else table
+    return tuple(table.get(1 << b, f"BIT{b}") for b in range(int(bits).bit_length())
+                 if int(bits) >> b & 1)
+
+
+def supported_suffixes() -> tuple[str, ...]:
+    """File suffixes python-can's LogReader reads (each also gzip-compressed, as .asc.gz)."""
+    from can.io import player
+    update = getattr(player, "_update_reader_plugins", None)
+    if callable(update):   # reader plugins registered by other packages
+        update()
+    return tuple(sorted(player.MESSAGE_READERS))
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Series:
+    """One signal: t [s since the first frame of the log] and its values, in bus order."""
+
+    t: np.ndarray
+    y: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __iter__(self):  # t, y = series
+        return iter((self.t, self.y))
+
+
+@dataclass(frozen=True)
+class StateChange:
+    """The drive state became `name` (value `value`) at t, seen first in frame `source`."""
+
+    t: float
+    value: int
+    name: str
+    source: str
+
+
+@dataclass(frozen=True)
+class FaultChange:
+    """DRIVE_STATUS.fault_bits became `bits` at t."""
+
+    t: float
+    bits: int
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class BusLoad:
+    bits: int            # worst-case bits of the counted frames
+    bitrate: int         # bit/s (the DBC's Baudrate)
+    duration_s: float
+
+    @property
+    def fraction(self) -> float | None:
+        """Share of the bus the log's frames used; None for a log shorter than one frame."""
+        if self.duration_s <= 0:
+            return None
+        return self.bits / (self.bitrate * self.duration_s)
+
+
+@dataclass
+class RunLog:
+    """A decoded bus log."""
+
+    source: str                                   # file name, or what the caller said
+    start_timestamp: float                        # timestamp of the first frame, as recorded
+    duration_s: float                             # last frame - first frame
+    signals: dict[str, dict[str, Series]]         # message -> signal -> accepted values
+    frames_total: int
+    frames_by_message: dict[str, int]             # every frame with the message's ID
+    accepted_by_message: dict[str, int]
+    rejected_by_message: dict[str, dict[str, int]]  # message -> E2E status name -> count
+    unknown_ids: dict[int, int]                   # IDs not in hdc.dbc -> count
+    other_frames: int                             # error, remote, FD or 29-bit ID frames
+    state_changes: list[StateChange]
+    fault_changes: list[FaultChange]
+    state_names: dict[int, str]
+    bus_load: BusLoad
+    fault_table: dict[int, str] = field(default_factory=dict)
+
+    def series(self, message: str, signal: str) -> Series:
+        """The accepted values of one signal; empty when no frame of the message came."""
+        if message not in self.signals:
+            raise KeyError(f"no message {message!r} in hdc.dbc; known: {sorted(self.signals)}")
+        by_signal = self.signals[message]
+        if signal not in by_signal:
+            raise KeyError(f"{message} has no signal {signal!r}; it has {sorted(by_signal)}")
+        return by_signal[signal]
+
+    @property
+    def rejects_by_status(self) -> dict[str, int]:
+        """Rejected frames of all messages per E2E status name (NON_FINITE for NaN/inf)."""
+        total: Counter[str] = Counter()
+        for per_status in self.rejected_by_message.values():
+            total.update(per_status)
+        return dict(total)
+
+    @property
+    def e2e_rejects(self) -> int:
+        return sum(self.rejects_by_status.values())
+
+    @property
+    def states_seen(self) -> list[str]:
+        """Drive-state names in the order they first appeared."""
+        seen: list[str] = []
+        for change in self.state_changes:
+            if change.name not in seen:
+                seen.append(change.name)
+        return seen
+
+    @property
+    def fault_bits_seen(self) -> int:
+        """OR of every fault word the drive reported."""
+        bits = 0
+        for change in self.fault_changes:
+            bits |= change.bits
+        return bits
+
+    @property
+    def fault_names_seen(self) -> tuple[str, ...]:
+        return fault_names(self.fault_bits_seen, self.fault_table)
+
+
+# ----------------------------------------------------------------------------- reading
+def _open_reader(path: Path) -> Iterable[can.Message]:
+    suffixes = [s.lower() for s in path.suffixes]
+    suffix = suffixes[-2] if len(suffixes) >= 2 and suffixes[-1] == ".gz" else \
+        (suffixes[-1] if suffixes else "")
+    known = supported_suffixes()
+    if suffix not in known:
+        raise UnsupportedLogFormat(
+            f"{path}: python-can cannot read {''.join(path.suffixes) or 'a file without suffix'}"
+            f" logs; supported suffixes: {', '.join(known)} (also gzip-compressed, e.g. "
+            ".asc.gz)")
+    try:
+        return can.LogReader(path)
+    except ImportError as exc:   # e.g. .mf4 needs asammdf
+        raise UnsupportedLogFormat(f"{path}: the {suffix} reader needs a package that is not "
+                                   f"installed: {exc}") from None
+    except ValueError as exc:
+        raise UnsupportedLogFormat(f"{path}: {exc}; supported suffixes: "
+                                   f"{', '.join(known)}") from None
+
+
+def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,
+                 require_drive_frames: bool = True, fault_table: Mapping[int, str] | None = None
+                 ) -> RunLog:
+    """Read and decode a bus log in any format python-can's can.LogReader supports.
+
+    Raises LogFileNotFound, UnsupportedLogFormat, BusLogError (a file the reader cannot parse)
+    or NoDriveFrames (no frame sent by the drive; pass require_drive_frames=False to read the
+    other nodes' frames of such a log anyway)."""
+    path = Path(path)
+    if not path.is_file():
+        raise LogFileNotFound(f"bus log {str(path)!r} not found"
+                              + ("" if path.parent.is_dir() else
+                                 f" (folder {str(path.parent)!r} does not exist)"))
+    reader = _open_reader(path)
+    try:
+        return decode_messages(reader, protocol=protocol, source=str(path),
+                               require_drive_frames=require_drive_frames, fault_table=fault_table)
+    except BusLogError:
+        raise
+    except Exception as exc:  # the readers raise anything from ValueError to struct.error
+        raise BusLogError(f"{path}: not a readable {path.suffix} log: "
+                          f"{type(exc).__name__}: {exc}") from exc
+    finally:
+        stop = getattr(reader, "stop", None)
+        if callable(stop):
+            stop()
+
+
+def _is_protocol_frame(msg: can.Message) -> bool:
+    return not (msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame or msg.is_fd)
+
+
+def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | None = None,
+                    source: str = "<messages>", require_drive_frames: bool = True,
+                    fault_table: Mapping[int, str] | None = None) -> RunLog:
+    """Decode frames in bus order (what read_bus_log does after opening the file)."""
+    proto = protocol if protocol is not None else Protocol()
+    db = proto.db
+    names = drive_state_names(db)
+    faults = dict(fault_bit_names() if fault_table is None else fault_table)
+    drive_messages = {m.name for m in db.messages if DRIVE_NODE in (m.senders or [])}
+    try:
+        bitrate = int(db.buses[0].baudrate) if db.buses and db.buses[0].baudrate else 0
+    except (TypeError, ValueError):
+        bitrate = 0
+    if bitrate <= 0:
+        raise BusLogError("hdc.dbc has no Baudrate attribute: the bus load cannot be estimated")
+
+    times: dict[str, list[float]] = {m.name: [] for m in db.messages}
+    values: dict[str, dict[str, list[float]]] = {
+        m.name: {s.name: [] for s in m.signals if s.name not in ("crc", "counter")}
+        for m in db.messages}
+    frames: Counter[str] = Counter()
+    accepted: Counter[str] = Counter()
+    rejected: dict[str, Counter[str]] = {}
+    unknown: Counter[int] = Counter()
+    other = 0
+    total = 0
+    bits = 0
+    t0: float | None = None
+    t_last = 0.0
+    state_changes: list[StateChange] = []
+    fault_changes: list[FaultChange] = []
+
+    for msg in messages:
+        total += 1
+        if t0 is None:
+            t0 = float(msg.timestamp)
+        t = float(msg.timestamp) - t0
+        t_last = max(t_last, t)
+        if not msg.is_error_frame and not msg.is_fd:
+            bits += worst_case_bits(0 if msg.is_remote_frame else min(int(msg.dlc), 8))
+        if not _is_protocol_frame(msg):
+            other += 1
+            continue
+        try:
+            name = db.get_message_by_frame_id(msg.arbitration_id).name
+        except KeyError:
+            unknown[msg.arbitration_id] += 1
+            continue
+        frames[name] += 1
+        try:
+            rx = proto.decode(msg)
+        except FrameRejected as exc:
+            key = exc.status.name if exc.status is not None else NON_FINITE
+            rejected.setdefault(name, Counter())[key] += 1
+            continue
+        except ProtocolError:
+            unknown[msg.arbitration_id] += 1
+            continue
+        accepted[name] += 1
+        times[name].append(t)
+        for key, value in rx.signals.items():
+            values[name][key].append(float(value))
+        if name in STATE_SOURCES and STATE_SIGNAL in rx.signals:
+            value = int(rx.signals[STATE_SIGNAL])
+            if not state_changes or state_changes[-1].value != value:
+                state_changes.append(StateChange(t, value, state_name(value, names), name))
+        if name == STATUS_MESSAGE and "fault_bits" in rx.signals:
+            word = int(rx.signals["fault_bits"])
+            if not fault_changes or fault_changes[-1].bits != word:
+                fault_changes.append(FaultChange(t, word, fault_names(word, faults)))
+
+    if require_drive_frames and not any(frames[m] for m in drive_messages):
+        ids = ", ".join(f"0x{i:03X}" for i, _ in unknown.most_common(5))
+        raise NoDriveFrames(
+            f"{source}: no frame sent by the drive ({', '.join(sorted(drive_messages))}) among "
+            f"{total} frames ({sum(frames.values())} of hdc.dbc"
+            + (f"; most frequent unknown IDs {ids}" if ids else "")
+            + "): is this a recording of the drive's bus, with the drive running?")
+
+    signals = {
+        m: {s: Series(np.asarray(times[m], dtype=float), np.asarray(v, dtype=float))
+            for s, v in per_signal.items()}
+        for m, per_signal in values.items()}
+    return RunLog(
+        source=source, start_timestamp=t0 if t0 is not None else 0.0, duration_s=t_last,
+        signals=signals, frames_total=total, frames_by_message=dict(frames),
+        accepted_by_message=dict(accepted),
+        rejected_by_message={m: dict(c) for m, c in rejected.items()},
+        unknown_ids=dict(unknown), other_frames=other, state_changes=state_changes,
+        fault_changes=fault_changes, state_names=names,
+        bus_load=BusLoad(bits=bits, bitrate=bitrate, duration_s=t_last), fault_table=faults)

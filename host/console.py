@@ -1,0 +1,595 @@
+"""hdcon: the tuning console of the hybrid drive.
+
+    hdcon --interface loopback                      # the built-in bench: no CAN needed
+    hdcon --interface socketcan --channel vcan0     # the firmware process, or a board
+    hdcon --interface pcan --channel PCAN_USBBUS1   # any adapter python-can supports
+    hdcon ... list sliding                          # one-shot: any shell command, then exit
+
+Without a command it is an interactive shell with history (~/.hdcon_history) and tab
+completion of commands, parameter names, trace signals and files. `help` lists the commands,
+`help <command>` explains one."""
+from __future__ import annotations
+
+import argparse
+import cmd
+import os
+import shlex
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+import can
+
+from .connection import LOOPBACK, Connection, ConnectionProblem, interfaces, open_connection
+from .drive_client import DriveClient, DriveError
+from .parameter_table import load_trace_signals
+from .parameters import (ParamValueError, UnknownParameter, all_params, by_name, format_value,
+                         names, parse_value, range_text)
+
+HISTORY = Path.home() / ".hdcon_history"
+DEFAULT_STORE = Path(os.environ.get("XDG_STATE_HOME", Path.home() / ".local" / "state")) \
+    / "hdcon" / "loopback-store.bin"
+HIDE, SHOW = "\x1b[?25l", "\x1b[?25h"
+
+
+class UsageError(ValueError):
+    pass
+
+
+def _args(line: str) -> list[str]:
+    try:
+        return shlex.split(line)
+    except ValueError as e:
+        raise UsageError(f"cannot read the arguments: {e}") from None
+
+
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise UsageError(f"{text!r} is not a number of seconds") from None
+    if not v > 0:
+        raise UsageError("the duration must be > 0 s")
+    return v
+
+
+class Console(cmd.Cmd):
+    intro = ""
+    prompt = "hdcon> "
+
+    def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO = sys.stdout) -> None:
+        super().__init__(stdout=stdout)
+        self.conn = conn
+        self.client = DriveClient(conn.bus)
+        self.scenario_path = scenario
+        self._recorder: tuple[can.Listener, Path, Any] | None = None
+        self.failed = False
+        from hil.scenario import load_scenario
+        self.scenario = load_scenario(scenario)
+
+    # ------------------------------------------------------------ plumbing
+    def say(self, text: str = "") -> None:
+        self.stdout.write(text + "\n")
+        self.stdout.flush()
+
+    def onecmd(self, line: str) -> bool:
+        try:
+            return bool(super().onecmd(line))
+        except (DriveError, UsageError, ParamValueError, UnknownParameter, OSError,
+                ValueError) as e:
+            self.failed = True
+            self.say(f"error: {e}")
+        except KeyboardInterrupt:
+            self.say("^C")
+        return False
+
+    def emptyline(self) -> bool:
+        return False
+
+    def default(self, line: str) -> bool:
+        self.failed = True
+        self.say(f"unknown command {line.split()[0]!r}: `help` lists the commands")
+        return False
+
+    def connect(self) -> bool:
+        """Greet the drive: its table, state and store. False if it does not answer."""
+        try:
+            tid = self.client.check_table()
+            st = self.client.wait_status(1.5)
+        except DriveError as e:
+            self.say(f"connected to {self.conn.description}, but: {e}")
+            return False
+        origin = format_value(by_name("store_state"), self.client.read(by_name("store_state")))
+        seq = int(self.client.read(by_name("store_sequence")))
+        self.say(f"connected: {self.conn.description}; drive {self.client.state()}, "
+                 f"parameter table 0x{tid:04X}, parameters: {origin}"
+                 + (f" (store #{seq})" if seq else ""))
+        if int(st["fault_bits"]):
+            self.say(f"  latched faults: {', '.join(self._faults(int(st['fault_bits'])))}")
+        return True
+
+    def _faults(self, bits: int) -> list[str]:
+        from .bus_log import fault_names
+        return list(fault_names(bits)) or ["none"]
+
+    def _complete_names(self, text: str, choices: list[str]) -> list[str]:
+        return [c for c in choices if c.startswith(text)]
+
+    # ------------------------------------------------------------ drive state
+    def do_status(self, line: str) -> None:
+        """status: the drive's state, latched faults, error counters and loop timing."""
+        st = self.client.wait_status(1.5)
+        self.say(f"state {self.client.state()}  faults {', '.join(self._faults(int(st['fault_bits'])))}")
+        self.say(f"drive E2E errors {int(st['e2e_errors'])}  deadline misses "
+                 f"{int(st['deadline_misses'])}  joint tick {st['joint_tick_time']:.1f} us  "
+                 f"host E2E rejects {self.client.host_e2e_rejects}")
+
+    def _command(self, name: str, wanted: tuple[str, ...], hint: str) -> None:
+        self.client.command(name)
+        try:
+            self.say(f"drive {self.client.wait_state(wanted, 2.0)}")
+        except DriveError as e:
+            raise DriveError(f"{e}: {hint}") from None
+
+    def do_arm(self, line: str) -> None:
+        """arm: IDLE -> ARMED. The drive arms only with fresh joint and force measurements."""
+        self._command("ARM", ("ARMED",), "the drive arms only from IDLE with fresh measurement "
+                      "streams: is the plant (bench) sending? `status` shows the faults")
+
+    def do_disarm(self, line: str) -> None:
+        """disarm: ARMED or RUNNING -> IDLE (zero torque)."""
+        self._command("DISARM", ("IDLE", "FAULT", "ESTOP"), "")
+
+    def do_start(self, line: str) -> None:
+        """start: ARMED -> RUNNING at the next task cycle (needs a set-point stream; `run` does it all)."""
+        self._command("START", ("RUNNING",), "START needs ARMED and a fresh TASK_SETPOINT")
+
+    def do_estop(self, line: str) -> None:
+        """estop: emergency stop, from any state; latched until `clear`."""
+        self.client.estop("HOST_SOFTWARE")
+        self.say(f"emergency stop sent; drive {self.client.wait_state('ESTOP', 2.0)}")
+
+    def do_clear(self, line: str) -> None:
+        """clear: clear a latched fault or emergency stop (-> IDLE)."""
+        self._command("CLEAR_FAULT", ("IDLE",), "only FAULT and ESTOP clear")
+
+    # ------------------------------------------------------------ parameters
+    def do_list(self, line: str) -> None:
+        """list [GROUP|TEXT]: parameters with value, unit, range and whether they may change
+        while running (live) or only when idle (locked)."""
+        (pattern,) = _args(line) or [""]
+        rows = [p for p in all_params() if pattern in p.group or pattern in p.name]
+        if not rows:
+            raise UsageError(f"no parameter matches {pattern!r}; groups: "
+                             f"{', '.join(sorted({p.group for p in all_params()}))}")
+        self.say(f"{'name':<28} {'value':>12}  {'range':<26} {'':6} group")
+        for p in rows:
+            v = format_value(p, self.client.read(p))
+            flag = "ro" if p.read_only else ("live" if p.live else "locked")
+            self.say(f"{p.name:<28} {v:>12}  {range_text(p):<26} {flag:6} {p.group}")
+
+    def complete_list(self, text: str, *_: Any) -> list[str]:
+        return self._complete_names(text, sorted({p.group for p in all_params()}))
+
+    def do_get(self, line: str) -> None:
+        """get NAME...: read parameters from the drive."""
+        args = _args(line)
+        if not args:
+            raise UsageError("get NAME...: which parameter? (`list` shows them)")
+        for name in args:
+            p = by_name(name)
+            unit = f" {p.unit}" if p.unit and p.type == "f32" else ""
+            self.say(f"{p.name} = {format_value(p, self.client.read(p))}{unit}")
+
+    def complete_get(self, text: str, *_: Any) -> list[str]:
+        return self._complete_names(text, names())
+
+    def do_set(self, line: str) -> None:
+        """set NAME VALUE: write a parameter (checked here and on the drive). Locked parameters
+        only change while the drive is IDLE or FAULT; `save` makes changes survive a reset."""
+        args = _args(line)
+        if len(args) != 2:
+            raise UsageError("set NAME VALUE")
+        p = by_name(args[0])
+        now = self.client.write(p, parse_value(p, args[1]))
+        unit = f" {p.unit}" if p.unit and p.type == "f32" else ""
+        self.say(f"{p.name} = {format_value(p, now)}{unit}")
+
+    def complete_set(self, text: str, line: str, *_: Any) -> list[str]:
+        words = line.split()
+        if len(words) <= 1 or (len(words) == 2 and not line.endswith(" ")):
+            return self._complete_names(text, [p.name for p in all_params() if not p.read_only])
+        try:
+            p = by_name(words[1])
+        except UnknownParameter:
+            return []
+        choices = [c for c, _ in p.choices] if p.type == "enum" else (
+            ["on", "off"] if p.type == "bool" else [])
+        return self._complete_names(text, choices)
+
+    def do_save(self, line: str) -> None:
+        """save: store the drive's parameters in its flash (two copies; survives a power cut)."""
+        self.say(f"saved: store #{self.client.save()}")
+
+    def do_defaults(self, line: str) -> None:
+        """defaults: the table's defaults (not saved until `save`)."""
+        self.client.restore_defaults()
+        self.say("defaults restored (not saved: `save` to keep them)")
+
+    # ------------------------------------------------------------ live views
+    def _tracker(self) -> Any:
+        from .monitor_view import TelemetryTracker
+        tracker = TelemetryTracker(surface=self.scenario.surface)
+
+        def feed(msg: can.Message, rx: object) -> None:
+            from .protocol import FrameRejected, Received
+            if isinstance(rx, Received):
+                tracker.feed(rx)
+            elif isinstance(rx, FrameRejected):
+                tracker.reject(rx)
+        return tracker, feed
+
+    def _live(self, seconds: float | None, render: Any) -> None:
+        tracker, feed = self._tracker()
+        self.client.add_listener(feed)
+        drawn = 0
+        end = None if seconds is None else time.monotonic() + seconds
+        self.stdout.write(HIDE)
+        try:
+            while end is None or time.monotonic() < end:
+                lines = render(tracker)
+                if drawn:
+                    self.stdout.write(f"\x1b[{drawn}F")
+                self.stdout.write("".join(f"\x1b[2K{ln}\n" for ln in lines))
+                self.stdout.flush()
+                drawn = len(lines)
+                time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.stdout.write(SHOW)
+            self.stdout.flush()
+            self.client.remove_listener(feed)
+
+    def do_monitor(self, line: str) -> None:
+        """monitor [SECONDS]: live telemetry (state, cycle, F and v against the set-points,
+        torques, error counts), redrawn 10 times a second; Ctrl-C ends it."""
+        from .monitor_view import render_monitor
+        args = _args(line)
+        self._live(_seconds(args[0]) if args else None,
+                   lambda tr: render_monitor(tr.snapshot()))
+
+    def do_plot(self, line: str) -> None:
+        """plot [force|velocity|torque] [SECONDS]: a live strip chart in the terminal (the last
+        200 task samples; the set-point dotted); Ctrl-C ends it."""
+        from .terminal_plot import plot
+        args = _args(line)
+        what = args[0] if args and not args[0][0].isdigit() else "force"
+        rest = args[1:] if args and not args[0][0].isdigit() else args
+        keys = {"force": ("force", "force_desired", "N"), "velocity": ("velocity",
+                "velocity_desired", "m/s"), "torque": ("tau1", "tau2", "N m")}
+        if what not in keys:
+            raise UsageError("plot force|velocity|torque [SECONDS]")
+        a, b, unit = keys[what]
+
+        def render(tr: Any) -> list[str]:
+            h = tr.history
+            if what == "torque":
+                body = plot([list(h[a]), list(h[b])], 70, 12)
+            else:
+                body = plot([list(h[a])], 70, 12, reference=list(h[b]))
+            return [f"{what} [{unit}] (last {len(h[a])} task samples; Ctrl-C ends)"] + body
+        self._live(_seconds(rest[0]) if rest else None, render)
+
+    def complete_plot(self, text: str, *_: Any) -> list[str]:
+        return self._complete_names(text, ["force", "velocity", "torque"])
+
+    # ------------------------------------------------------------ recording
+    def do_record(self, line: str) -> None:
+        """record FILE [SECONDS] | record stop: log the bus to FILE in any python-can format
+        (.blf, .asc, .log, .csv, .trc, ...), in the background or for SECONDS."""
+        args = _args(line)
+        if not args:
+            raise UsageError("record FILE [SECONDS] | record stop")
+        if args[0] == "stop":
+            self._stop_recording()
+            return
+        if self._recorder is not None:
+            raise UsageError(f"already recording to {self._recorder[1]}: `record stop` first")
+        path = Path(args[0])
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            logger = can.Logger(str(path))
+        except ValueError as e:
+            from .bus_log import supported_suffixes
+            raise UsageError(f"{e}; use one of {', '.join(supported_suffixes())}") from None
+        lock = threading.Lock()
+
+        def write(msg: can.Message, rx: object) -> None:
+            with lock:
+                logger.on_message_received(msg)
+        self._recorder = (logger, path, write)
+        self.client.add_listener(write)
+        if len(args) > 1:
+            time.sleep(_seconds(args[1]))
+            self._stop_recording()
+        else:
+            self.say(f"recording to {path} (`record stop` ends it)")
+
+    def _stop_recording(self) -> None:
+        if self._recorder is None:
+            raise UsageError("not recording")
+        logger, path, write = self._recorder
+        self.client.remove_listener(write)
+        time.sleep(0.05)
+        logger.stop()
+        self._recorder = None
+        self.say(f"recorded {path} ({path.stat().st_size} bytes)")
+
+    def complete_record(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    def do_plotlog(self, line: str) -> None:
+        """plotlog LOG [PNG]: summarise a recorded log and plot it (force, velocity, torques,
+        state) to PNG (default: LOG with .png)."""
+        from .bus_log import read_bus_log
+        from .run_plots import plot_run
+        from .run_summary import render_summary, summarize
+        args = _args(line)
+        if not args:
+            raise UsageError("plotlog LOG [PNG]")
+        log = read_bus_log(args[0])
+        self.say(render_summary(summarize(log, surface=self.scenario.surface)))
+        png = Path(args[1]) if len(args) > 1 else Path(args[0]).with_suffix(".png")
+        self.say(f"plot: {plot_run(log, png, surface=self.scenario.surface)}")
+
+    def complete_plotlog(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    def do_compare(self, line: str) -> None:
+        """compare LOG_A LOG_B [PNG]: two runs side by side, and overlaid in a PNG."""
+        from .bus_log import read_bus_log
+        from .run_plots import plot_compare
+        from .run_summary import compare, summarize
+        args = _args(line)
+        if len(args) < 2:
+            raise UsageError("compare LOG_A LOG_B [PNG]")
+        a, b = read_bus_log(args[0]), read_bus_log(args[1])
+        labels = (Path(args[0]).stem, Path(args[1]).stem)
+        self.say(compare(summarize(a, surface=self.scenario.surface),
+                         summarize(b, surface=self.scenario.surface), labels=labels))
+        png = Path(args[2]) if len(args) > 2 else Path(args[0]).with_name(
+            f"compare_{labels[0]}_{labels[1]}.png")
+        self.say(f"plot: {plot_compare(a, b, png, labels=labels, surface=self.scenario.surface)}")
+
+    def complete_compare(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    # ------------------------------------------------------------ tasks
+    def do_run(self, line: str) -> None:
+        """run [TASKFILE] [--record LOG]: configure the drive for the task (a scenario TOML;
+        default: the console's), arm, start, stream its set-points, disarm; then a summary."""
+        from .bus_log import decode_messages
+        from .run_summary import render_summary, summarize
+        from .task_runner import TaskRunner
+        args = _args(line)
+        record = None
+        if "--record" in args:
+            i = args.index("--record")
+            if i + 1 >= len(args):
+                raise UsageError("--record needs a file")
+            record = Path(args[i + 1])
+            del args[i:i + 2]
+        path = Path(args[0]) if args else self.scenario_path
+        runner = TaskRunner(self.client, path)
+        for name, old, new in runner.configure():
+            self.say(f"  {name}: {old} -> {new}")
+        self.say(f"running {path.name} ({runner.scenario.task.duration:g} s) ...")
+
+        def progress(frac: float, _: object) -> None:
+            self.stdout.write(f"\r  t = {frac * runner.scenario.task.duration:5.2f} s")
+            self.stdout.flush()
+        result = runner.run(progress)
+        self.say(f"\r  {result.stop_reason} in {result.wall_s:.1f} s wall clock")
+        if record is not None:
+            with can.Logger(str(record)) as logger:
+                for msg in result.messages:
+                    logger.on_message_received(msg)
+            self.say(f"  frames recorded in {record}")
+        log = decode_messages(result.messages, source=str(path))
+        self.say(render_summary(summarize(log, surface=runner.scenario.surface)))
+        if not result.completed:
+            self.failed = True
+
+    def complete_run(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    # ------------------------------------------------------------ trace
+    def do_trace(self, line: str) -> None:
+        """trace signals | trace setup SIG [SIG..] [--decimation N]
+        | trace arm [immediate | rising SIG LEVEL | falling SIG LEVEL | step SIG SIZE | fault]
+          [--pre PERCENT]
+        | trace status | trace get [FILE.png|FILE.csv] | trace abort
+        The drive records up to 4 signals at the joint rate into its 4096-value buffer."""
+        args = _args(line)
+        sub = args[0] if args else "status"
+        rest = args[1:]
+        if sub == "signals":
+            for s in load_trace_signals():
+                self.say(f"{s.name:<18} {s.unit:<8} {s.description}")
+        elif sub == "setup":
+            dec = 1
+            if "--decimation" in rest:
+                i = rest.index("--decimation")
+                dec = int(rest[i + 1])
+                del rest[i:i + 2]
+            self.client.trace_configure(rest, dec)
+            per = 4096 // len(rest)
+            self.say(f"trace: {', '.join(rest)}, every {dec} joint tick(s): {per} samples, "
+                     f"{per * dec * self.scenario.controller.joint_period:.3f} s")
+        elif sub == "arm":
+            pre = 0
+            if "--pre" in rest:
+                i = rest.index("--pre")
+                pre = int(rest[i + 1])
+                del rest[i:i + 2]
+            mode = (rest[0] if rest else "immediate").upper()
+            source = rest[1] if len(rest) > 1 else None
+            level = float(rest[2]) if len(rest) > 2 else 0.0
+            self.client.trace_arm(mode, source, level, pre)
+            self.say(f"trace armed: {mode.lower()}" + (f" on {source} {level:g}" if source else ""))
+        elif sub == "status":
+            st = self.client.trace_status()
+            self.say(f"trace {st['state']}: {st['recorded']} samples x {st['channels']} "
+                     f"channel(s), trigger at sample {st['trigger_sample']}")
+        elif sub == "abort":
+            self.client.trace_abort()
+            self.say("trace aborted")
+        elif sub == "get":
+            self._trace_get(rest[0] if rest else "trace.png")
+        else:
+            raise UsageError("trace signals|setup|arm|status|get|abort")
+
+    def _trace_get(self, out: str) -> None:
+        import numpy as np
+        cap = self.client.trace_download(self.scenario.controller.joint_period)
+        path = Path(out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix == ".csv":
+            header = "t_s," + ",".join(cap.signals)
+            np.savetxt(path, np.column_stack([cap.t, cap.values]), delimiter=",",
+                       header=header, comments="")
+        else:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+            fig, axes = plt.subplots(len(cap.signals), 1, sharex=True, squeeze=False,
+                                     figsize=(9, 2.2 * len(cap.signals)))
+            for ax, name, unit, col in zip(axes[:, 0], cap.signals, cap.units, cap.values.T):
+                ax.plot(cap.t * 1e3, col, lw=0.9)
+                ax.axvline(0.0, color="r", lw=0.6, ls=":")
+                ax.set_ylabel(f"{name} [{unit}]" if unit else name)
+                ax.grid(alpha=0.3)
+            axes[-1, 0].set_xlabel("time from trigger [ms]")
+            fig.tight_layout()
+            fig.savefig(path, dpi=90)
+            plt.close(fig)
+        self.say(f"trace: {cap.values.shape[0]} samples of {', '.join(cap.signals)} -> {path}")
+
+    def complete_trace(self, text: str, line: str, *_: Any) -> list[str]:
+        words = line.split()
+        if len(words) <= 1 or (len(words) == 2 and not line.endswith(" ")):
+            return self._complete_names(text, ["signals", "setup", "arm", "status", "get", "abort"])
+        if words[1] == "arm" and (len(words) == 2 or (len(words) == 3 and not line.endswith(" "))):
+            return self._complete_names(text, ["immediate", "rising", "falling", "step", "fault"])
+        return self._complete_names(text, [s.name for s in load_trace_signals()])
+
+    # ------------------------------------------------------------ leaving
+    def do_quit(self, line: str) -> bool:
+        """quit: leave the console (the drive keeps its state)."""
+        return True
+
+    do_exit = do_quit
+
+    def do_EOF(self, line: str) -> bool:
+        self.say()
+        return True
+
+    def close(self) -> None:
+        if self._recorder is not None:
+            self._stop_recording()
+        self.client.close()
+
+
+def _files(text: str) -> list[str]:
+    base = Path(text).parent if text else Path(".")
+    try:
+        entries = sorted(base.iterdir()) if base.is_dir() else []
+    except OSError:
+        return []
+    out = []
+    for p in entries:
+        s = str(p) if text and str(base) != "." or text.startswith("./") else p.name
+        if s.startswith(text):
+            out.append(s + ("/" if p.is_dir() else ""))
+    return out
+
+
+def _readline(console: Console) -> None:
+    try:
+        import readline
+    except ImportError:
+        return
+    try:
+        readline.read_history_file(HISTORY)
+    except OSError:
+        pass
+    readline.set_history_length(1000)
+    readline.set_completer_delims(" \t\n")
+    import atexit
+    atexit.register(lambda: _save_history(readline))
+
+
+def _save_history(readline: Any) -> None:
+    try:
+        readline.write_history_file(HISTORY)
+    except OSError:
+        pass
+
+
+def parser() -> argparse.ArgumentParser:
+    from hil.scenario import DEFAULT_SCENARIO
+    p = argparse.ArgumentParser(prog="hdcon", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="commands: " + ", ".join(
+                                    n[3:] for n in dir(Console) if n.startswith("do_")
+                                    and n != "do_EOF"))
+    p.add_argument("--interface", "-i", default=LOOPBACK,
+                   help=f"python-can interface, or {LOOPBACK!r} (default): {', '.join(interfaces())}")
+    p.add_argument("--channel", "-c", default=None, help="channel, e.g. vcan0, can0, PCAN_USBBUS1")
+    p.add_argument("--bitrate", type=int, default=1_000_000, help="for adapters (default 1 Mbit/s)")
+    p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO,
+                   help="task file: the loopback bench's arm and surface, `run`'s default")
+    p.add_argument("--store", type=Path, default=DEFAULT_STORE,
+                   help=f"loopback: the drive's parameter store file (default {DEFAULT_STORE})")
+    p.add_argument("--speed", type=float, default=1.0, help="loopback: at most this x real time")
+    p.add_argument("command", nargs=argparse.REMAINDER, help="a console command to run and exit")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    if args.interface == "socketcan" and args.channel is None:
+        args.channel = "vcan0"
+    try:
+        conn = open_connection(args.interface, args.channel, bitrate=args.bitrate,
+                               scenario=args.scenario, store=args.store, speed=args.speed)
+    except ConnectionProblem as e:
+        print(f"hdcon: {e}", file=sys.stderr)
+        return 2
+    console = Console(conn, args.scenario)
+    try:
+        ok = console.connect()
+        if args.command:
+            if not ok:
+                return 2
+            console.onecmd(shlex.join(args.command))
+            return 1 if console.failed else 0
+        _readline(console)
+        console.say("type `help` for the commands, Tab completes, `quit` leaves")
+        while True:
+            try:
+                console.cmdloop()
+                break
+            except KeyboardInterrupt:
+                console.say("^C")
+        return 0
+    finally:
+        console.close()
+        conn.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,361 @@
+"""The drive seen from the host over python-can: its parameter service, its commands, its
+trace buffer, and a stream of decoded frames for monitors and recorders.
+
+    client = DriveClient(bus)
+    client.check_table()                   # the drive speaks our parameter table
+    client.write(by_name("rho1"), 80.0)    # checked here, then on the drive
+    client.command("ARM")
+
+Every request waits for its answer; a drive that does not answer raises DriveNotAnswering
+with what to check, a refusal raises ParamRefused with the drive's reason in words."""
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import can
+import numpy as np
+
+from .parameter_table import ParamSpec, load_trace_signals, table_id
+from .parameters import by_name, format_value, range_text
+from .protocol import FrameRejected, Protocol, ProtocolError, Received, choices
+
+FrameListener = Callable[[can.Message, "Received | FrameRejected | None"], None]
+
+STATES = choices("DRIVE_STATUS", "drive_state")
+PARAM_STATUS = choices("PARAM_RESPONSE", "status")
+TRACE_STATES = choices("TRACE_STATUS", "state")
+TRACE_RESULTS = choices("TRACE_STATUS", "result")
+TRACE_MODES = choices("TRACE_TRIGGER", "mode")
+NO_STORE = -1.0  # PARAM_RESPONSE.value of SAVE on a drive without a store
+
+CHECKS = ("check that the drive is powered and running on this bus (hdc-drive on the same "
+          "channel, or the board's CAN wired with 120 ohm termination at 1 Mbit/s)")
+
+
+class DriveError(RuntimeError):
+    """Something the drive did or did not do; the message says what to do about it."""
+
+
+class DriveNotAnswering(DriveError):
+    pass
+
+
+class ParamRefused(DriveError):
+    def __init__(self, status: str, text: str) -> None:
+        super().__init__(text)
+        self.status = status
+
+
+@dataclass(frozen=True)
+class TraceCapture:
+    signals: tuple[str, ...]
+    units: tuple[str, ...]
+    decimation: int
+    joint_period: float
+    trigger_sample: int
+    values: np.ndarray          # samples x channels
+
+    @property
+    def t(self) -> np.ndarray:
+        """Time of each sample relative to the trigger, s."""
+        n = self.values.shape[0]
+        return (np.arange(n) - self.trigger_sample) * self.decimation * self.joint_period
+
+
+def _status_name_of_core(code: int) -> str:
+    try:
+        import drivecore
+        fw = drivecore.load("f32")
+        return fw.ffi.string(fw.lib.hdc_status_name(int(code))).decode()
+    except (FileNotFoundError, OSError, ImportError):
+        return f"core status {int(code)}"
+
+
+class DriveClient:
+    def __init__(self, bus: can.BusABC, *, timeout: float = 0.5, retries: int = 1) -> None:
+        self.bus = bus
+        self.timeout = timeout
+        self.retries = retries
+        self.proto = Protocol()
+        self._lock = threading.Lock()        # one request at a time
+        self._enc_lock = threading.Lock()
+        self._params: queue.Queue[Received] = queue.Queue()
+        self._trace: queue.Queue[Received] = queue.Queue()
+        self._listeners: list[FrameListener] = []
+        self.last_status: dict[str, float] | None = None
+        self.last_status_time: float | None = None
+        self.last_torque: dict[str, float] | None = None
+        self.host_e2e_rejects = 0
+        self._status_event = threading.Event()
+        self._notifier = can.Notifier(bus, [self._on_message], timeout=0.05)
+
+    # ------------------------------------------------------------ receiving
+    def add_listener(self, fn: FrameListener) -> None:
+        self._listeners.append(fn)
+
+    def remove_listener(self, fn: FrameListener) -> None:
+        if fn in self._listeners:
+            self._listeners.remove(fn)
+
+    def _on_message(self, msg: can.Message) -> None:
+        rx: Received | FrameRejected | None
+        try:
+            rx = self.proto.decode(msg)
+        except FrameRejected as e:
+            self.host_e2e_rejects += 1
+            rx = e
+        except ProtocolError:
+            rx = None
+        if isinstance(rx, Received):
+            if rx.name == "PARAM_RESPONSE":
+                self._params.put(rx)
+            elif rx.name in ("TRACE_DATA", "TRACE_STATUS"):
+                self._trace.put(rx)
+            elif rx.name == "DRIVE_STATUS":
+                self.last_status = rx.signals
+                self.last_status_time = time.monotonic()
+                self._status_event.set()
+            elif rx.name == "TORQUE_CMD":
+                self.last_torque = rx.signals
+        for fn in list(self._listeners):
+            fn(msg, rx)
+
+    def close(self) -> None:
+        self._notifier.stop()
+
+    def send(self, name: str, signals: dict[str, object]) -> None:
+        with self._enc_lock:
+            msg = self.proto.encode(name, signals)
+        try:
+            self.bus.send(msg)
+        except can.CanError as e:
+            raise DriveError(f"the bus refused {name}: {e}; {CHECKS}") from e
+
+    # ------------------------------------------------------------ state
+    def state(self) -> str | None:
+        """The drive's state from its last DRIVE_STATUS (None before one came)."""
+        return None if self.last_status is None else STATES.get(int(self.last_status["drive_state"]))
+
+    def wait_status(self, timeout: float = 1.0) -> dict[str, float]:
+        """The next DRIVE_STATUS (the drive sends one every task cycle, and a heartbeat while idle)."""
+        self._status_event.clear()
+        if not self._status_event.wait(timeout):
+            raise DriveNotAnswering(f"no DRIVE_STATUS within {timeout:g} s: {CHECKS}")
+        assert self.last_status is not None
+        return self.last_status
+
+    def wait_state(self, wanted: str | tuple[str, ...], timeout: float = 2.0) -> str:
+        wanted = (wanted,) if isinstance(wanted, str) else wanted
+        deadline = time.monotonic() + timeout
+        state = self.state()
+        while state not in wanted:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise DriveError(f"the drive stayed {state} (wanted {' or '.join(wanted)})")
+            self.wait_status(min(left, 1.5))
+            state = self.state()
+        return state
+
+    def command(self, name: str) -> None:
+        """DRIVE_COMMAND: DISARM, ARM, START or CLEAR_FAULT."""
+        self.send("DRIVE_COMMAND", {"command": name, "argument": 0})
+
+    def estop(self, reason: str = "HOST_SOFTWARE") -> None:
+        self.send("EMERGENCY_STOP", {"reason": reason})
+
+    # ------------------------------------------------------------ parameters
+    def _request(self, op: str, pid: int, value: float) -> Received:
+        with self._lock:
+            for _ in range(self.retries + 1):
+                while not self._params.empty():
+                    self._params.get_nowait()
+                self.send("PARAM_REQUEST", {"op": op, "param_id": pid, "value": value})
+                deadline = time.monotonic() + self.timeout
+                while (left := deadline - time.monotonic()) > 0:
+                    try:
+                        rx = self._params.get(timeout=left)
+                    except queue.Empty:
+                        break
+                    if op in ("SAVE", "RESTORE_DEFAULTS") or int(rx.signals["param_id"]) == pid:
+                        return rx
+        raise DriveNotAnswering(f"no PARAM_RESPONSE to {op} within {self.timeout:g} s "
+                                f"({self.retries + 1} tries): {CHECKS}")
+
+    def _refusal(self, rx: Received, spec: ParamSpec | None, value: float | None) -> ParamRefused:
+        status = PARAM_STATUS.get(int(rx.signals["status"]), str(rx.signals["status"]))
+        name = spec.name if spec else f"parameter {int(rx.signals['param_id'])}"
+        v = rx.signals["value"]
+        text = {
+            "UNKNOWN_PARAM": f"the drive has no {name}: its firmware was built with another "
+                             "parameter table (compare `get param_table_id`)",
+            "READ_ONLY": f"{name} is read-only",
+            "OUT_OF_RANGE": f"{name}: value out of range ({range_text(spec) if spec else '?'})",
+            "WRONG_STATE": f"refused while the drive is {self.state() or 'busy'}: "
+                           + (f"{name} is locked while armed or running; disarm first"
+                              if spec else "disarm first (IDLE or FAULT)"),
+            "STORAGE_ERROR": "the drive has no parameter store" if v == NO_STORE
+                             else f"the drive's parameter store failed (store code {int(v)})",
+            "BAD_VALUE": f"{name}: not a value of type {spec.type if spec else '?'}",
+            "INVALID_CONFIG": f"{name} = {value:g} makes the configuration invalid: "
+                              f"{_status_name_of_core(int(v))}" if value is not None else
+                              f"invalid configuration: {_status_name_of_core(int(v))}",
+            "BAD_OP": "the drive does not know this operation",
+        }.get(status, f"refused: {status}")
+        return ParamRefused(status, text)
+
+    def read(self, spec: ParamSpec) -> float:
+        rx = self._request("READ", spec.id, 0.0)
+        if rx.signals["status"] != 0:
+            raise self._refusal(rx, spec, None)
+        return float(rx.signals["value"])
+
+    def write(self, spec: ParamSpec, value: float) -> float:
+        """Write a wire value (host.parameters.parse_value); returns what the drive now holds."""
+        if spec.read_only:
+            raise ParamRefused("READ_ONLY", f"{spec.name} is read-only")
+        if not spec.min <= value <= spec.max:
+            raise ParamRefused("OUT_OF_RANGE", f"{spec.name} = {format_value(spec, value)} is "
+                               f"out of range: {range_text(spec)}")
+        rx = self._request("WRITE", spec.id, value)
+        if rx.signals["status"] != 0:
+            raise self._refusal(rx, spec, value)
+        return float(rx.signals["value"])
+
+    def save(self) -> int:
+        """Save the running set in the drive's store; returns the store's new sequence number."""
+        rx = self._request("SAVE", 0, 0.0)
+        if rx.signals["status"] != 0:
+            raise self._refusal(rx, None, None)
+        return int(rx.signals["value"])
+
+    def restore_defaults(self) -> None:
+        rx = self._request("RESTORE_DEFAULTS", 0, 0.0)
+        if rx.signals["status"] != 0:
+            raise self._refusal(rx, None, None)
+
+    def check_table(self) -> int:
+        """The drive's parameter table id; DriveError if it is not the host's."""
+        theirs = int(self.read(by_name("param_table_id")))
+        ours = table_id()
+        if theirs != ours:
+            raise DriveError(f"the drive's parameter table is 0x{theirs:04X}, this console's "
+                             f"0x{ours:04X}: use a console from the same release as the firmware")
+        return theirs
+
+    def read_all(self) -> dict[str, float]:
+        from .parameters import all_params
+        return {p.name: self.read(p) for p in all_params()}
+
+    # ------------------------------------------------------------ trace
+    def _trace_request(self, name: str, signals: dict[str, object]) -> dict[str, float]:
+        with self._lock:
+            while not self._trace.empty():
+                self._trace.get_nowait()
+            self.send(name, signals)
+            deadline = time.monotonic() + self.timeout
+            while (left := deadline - time.monotonic()) > 0:
+                try:
+                    rx = self._trace.get(timeout=left)
+                except queue.Empty:
+                    break
+                if rx.name == "TRACE_STATUS":
+                    return rx.signals
+        raise DriveNotAnswering(f"no TRACE_STATUS within {self.timeout:g} s: {CHECKS}")
+
+    def _trace_ok(self, st: dict[str, float], what: str) -> dict[str, float]:
+        result = TRACE_RESULTS.get(int(st["result"]), "?")
+        if result != "OK":
+            hint = {"BUSY": "a capture is running: `trace abort` first",
+                    "BAD_ARGUMENT": "a setting is out of range (signals, decimation 1..1000, "
+                                    "pretrigger 0..99 %, STEP needs a level > 0)",
+                    "NO_DATA": "nothing recorded there"}.get(result, result)
+            raise DriveError(f"the drive refused {what}: {hint}")
+        return st
+
+    def trace_configure(self, signals: list[str], decimation: int = 1) -> None:
+        known = {s.name: s.index for s in load_trace_signals()}
+        if not 1 <= len(signals) <= 4:
+            raise DriveError("a trace takes 1 to 4 signals")
+        for s in signals:
+            if s not in known:
+                raise DriveError(f"no trace signal {s!r}; `trace signals` lists them")
+        idx = [known[s] for s in signals] + [0] * (4 - len(signals))
+        self._trace_ok(self._trace_request("TRACE_CONFIG", {
+            "channels": len(signals), "signal1": idx[0], "signal2": idx[1], "signal3": idx[2],
+            "signal4": idx[3], "decimation": decimation}), "the trace set-up")
+        self._trace_setup = (tuple(signals), decimation)
+
+    def trace_arm(self, mode: str = "IMMEDIATE", source: str | None = None, level: float = 0.0,
+                  pretrigger_pct: int = 0) -> None:
+        known = {s.name: s.index for s in load_trace_signals()}
+        if mode not in TRACE_MODES.values():
+            raise DriveError(f"trigger mode {mode!r}: one of {', '.join(TRACE_MODES.values())}")
+        src = known.get(source or "", 0) if source else 0
+        if source and source not in known:
+            raise DriveError(f"no trace signal {source!r}")
+        self._trace_ok(self._trace_request("TRACE_TRIGGER", {
+            "mode": mode, "source": src, "pretrigger": pretrigger_pct, "level": level}),
+            "the trigger")
+
+    def trace_status(self) -> dict[str, object]:
+        st = self._trace_request("TRACE_READ", {"op": "STATUS", "start": 0, "count": 1})
+        return {"state": TRACE_STATES.get(int(st["state"]), "?"), "channels": int(st["channels"]),
+                "recorded": int(st["recorded"]), "trigger_sample": int(st["trigger_sample"])}
+
+    def trace_abort(self) -> None:
+        self._trace_request("TRACE_READ", {"op": "ABORT", "start": 0, "count": 1})
+
+    def trace_download(self, joint_period: float,
+                       progress: Callable[[float], None] | None = None) -> TraceCapture:
+        st = self.trace_status()
+        if st["state"] not in ("DONE", "IDLE") or not st["recorded"]:
+            raise DriveError(f"no capture to download (trace is {st['state']}, "
+                             f"{st['recorded']} samples): arm one and wait for its trigger")
+        signals, decimation = getattr(self, "_trace_setup", (None, 1))
+        channels = int(st["channels"])
+        n = int(st["recorded"]) * channels
+        values = np.full(n, np.nan)
+        start = 0
+        with self._lock:
+            while start < n:
+                count = min(8, n - start)
+                got = self._read_block(start, count, values)
+                if got == 0:
+                    raise DriveNotAnswering(f"the trace download stopped at value {start} of "
+                                            f"{n}: {CHECKS}")
+                start += got
+                if progress is not None:
+                    progress(start / n)
+        by_index = load_trace_signals()
+        names = signals or tuple(f"ch{i + 1}" for i in range(channels))
+        units = tuple(next((s.unit for s in by_index if s.name == name), "") for name in names)
+        return TraceCapture(tuple(names), units, int(decimation), joint_period,
+                            int(st["trigger_sample"]), values.reshape(-1, channels))
+
+    def _read_block(self, start: int, count: int, values: np.ndarray) -> int:
+        for _ in range(self.retries + 2):
+            while not self._trace.empty():
+                self._trace.get_nowait()
+            self.send("TRACE_READ", {"op": "READ", "start": start, "count": count})
+            seen = 0
+            deadline = time.monotonic() + self.timeout
+            while seen < count and (left := deadline - time.monotonic()) > 0:
+                try:
+                    rx = self._trace.get(timeout=left)
+                except queue.Empty:
+                    break
+                if rx.name == "TRACE_DATA":
+                    i = int(rx.signals["index"])
+                    if start <= i < start + count:
+                        values[i] = rx.signals["value"]
+                        seen += 1
+                elif rx.name == "TRACE_STATUS":
+                    break
+            if seen == count:
+                return count
+        return 0
+

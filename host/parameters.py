@@ -1,0 +1,104 @@
+"""The console's view of the drive's parameter table (protocol/parameters.toml): look-up by
+name, values people type turned into wire values and back, and the range check the host does
+before a value ever goes on the bus (the drive checks again)."""
+from __future__ import annotations
+
+import math
+import struct
+
+from .parameter_table import ParamSpec, load_parameters, table_id
+
+__all__ = ["ParamSpec", "ParamValueError", "UnknownParameter", "by_name", "by_id", "names",
+           "parse_value", "format_value", "range_text", "table_id", "all_params"]
+
+_TRUE = {"1", "true", "on", "yes"}
+_FALSE = {"0", "false", "off", "no"}
+
+
+class UnknownParameter(KeyError):
+    def __init__(self, name: str) -> None:
+        close = [p.name for p in load_parameters() if name.lower() in p.name]
+        hint = f"; did you mean {', '.join(close[:5])}?" if close else "; `list` shows them all"
+        super().__init__(f"no parameter {name!r}{hint}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class ParamValueError(ValueError):
+    """A value the parameter does not take; the message gives what it takes."""
+
+
+def all_params() -> tuple[ParamSpec, ...]:
+    return load_parameters()
+
+
+def names() -> list[str]:
+    return [p.name for p in load_parameters()]
+
+
+def by_name(name: str) -> ParamSpec:
+    for p in load_parameters():
+        if p.name == name:
+            return p
+    raise UnknownParameter(name)
+
+
+def by_id(pid: int) -> ParamSpec | None:
+    for p in load_parameters():
+        if p.id == pid:
+            return p
+    return None
+
+
+def _f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def range_text(p: ParamSpec) -> str:
+    if p.type == "enum":
+        return " | ".join(name for name, _ in p.choices)
+    if p.type == "bool":
+        return "on | off"
+    unit = f" {p.unit}" if p.unit else ""
+    return f"{p.min:g} .. {p.max:g}{unit}"
+
+
+def parse_value(p: ParamSpec, text: str) -> float:
+    """The wire value of what a person typed: a number, an enum name, on/off."""
+    t = text.strip()
+    if p.read_only:
+        raise ParamValueError(f"{p.name} is read-only")
+    if p.type == "enum":
+        for name, v in p.choices:
+            if t.lower() == name:
+                return float(v)
+        raise ParamValueError(f"{p.name} takes {range_text(p)}, not {text!r}")
+    if p.type == "bool":
+        if t.lower() in _TRUE:
+            return 1.0
+        if t.lower() in _FALSE:
+            return 0.0
+        raise ParamValueError(f"{p.name} takes on or off, not {text!r}")
+    try:
+        v = float(t)
+    except ValueError:
+        raise ParamValueError(f"{p.name} takes a number in {range_text(p)}, not {text!r}") from None
+    if not math.isfinite(v):
+        raise ParamValueError(f"{p.name} takes a finite number in {range_text(p)}")
+    if p.is_integer and v != int(v):
+        raise ParamValueError(f"{p.name} is a whole number ({range_text(p)}), not {text!r}")
+    v = _f32(v)
+    if not p.min <= v <= p.max:
+        raise ParamValueError(f"{p.name} = {text} is out of range: {range_text(p)}")
+    return v
+
+
+def format_value(p: ParamSpec, v: float) -> str:
+    if p.type == "enum":
+        return p.choice_name(v) or f"?{v:g}"
+    if p.type == "bool":
+        return "on" if v else "off"
+    if p.is_integer:
+        return str(int(v))
+    return f"{v:.6g}"

@@ -1,0 +1,150 @@
+"""Run a task file (a hil scenario TOML: surface, task profile, controller section) on a drive
+from the host: what the console's `run` does.
+
+1. The task's configuration becomes parameter values (hil.bench_config maps the scenario onto
+   the firmware's hdc_config exactly as the bench does; the generated accessors read every
+   parameter off it), and the ones that differ from the drive's are written (drive IDLE).
+2. ARM, then START; the drive becomes RUNNING on a task cycle k0, which is t = 0.
+3. The set-points follow the drive's cycle, not the wall clock: when TORQUE_CMD(k) shows the
+   middle of a task period, the host sends the set-point of the next task instant, so it is
+   in the drive before that tick however fast or slow the bench runs.
+4. After the task's duration, DISARM; the frames seen are returned for the summary.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import can
+
+from .drive_client import DriveClient, DriveError
+from .parameters import all_params, by_id, format_value
+from .protocol import Received
+
+SYNC_MODULUS = 60000
+
+
+@dataclass
+class TaskRun:
+    changed: list[tuple[str, str, str]] = field(default_factory=list)  # name, old, new
+    messages: list[can.Message] = field(default_factory=list)
+    completed: bool = False
+    stop_reason: str = ""
+    duration_s: float = 0.0
+    wall_s: float = 0.0
+
+
+def task_parameters(scenario_path: Path) -> dict[int, float]:
+    """The drive parameter values a task file asks for (writable parameters only)."""
+    import drivecore
+    from hil.bench_config import RunVariant, firmware_config
+    from hil.scenario import load_scenario
+    fw = drivecore.load("f32")
+    cfg = firmware_config(fw, load_scenario(scenario_path), RunVariant("task"))
+    limits = fw.ffi.new("hdc_drive_limits *")
+    fw.lib.hdc_drive_default_limits(cfg, limits)
+    out: dict[int, float] = {}
+    value = fw.ffi.new("float *")
+    for p in all_params():
+        if not p.read_only and fw.lib.hdc_param_get(cfg, limits, p.id, value):
+            out[p.id] = float(value[0])
+    return out
+
+
+class TaskRunner:
+    def __init__(self, client: DriveClient, scenario_path: Path) -> None:
+        from hil.scenario import load_scenario
+        self.client = client
+        self.path = scenario_path
+        self.scenario = load_scenario(scenario_path)
+        c = self.scenario.controller
+        self.ratio = c.joint_ratio
+        self.tj = c.joint_period
+        self.sign = 1.0 if self.scenario.task.direction == "ccw" else -1.0
+        self._k0: int | None = None
+        self._lock = threading.Lock()
+        self._messages: list[can.Message] = []
+        self._state: str | None = None
+        self._t = 0.0
+
+    def configure(self, progress: Callable[[str], None] = lambda s: None) -> list[tuple[str, str, str]]:
+        """Write the task's parameters that differ from the drive's; returns the changes."""
+        state = self.client.state() or self.client.wait_state(("IDLE", "FAULT", "ESTOP", "ARMED",
+                                                                "RUNNING"), 2.0)
+        if state != "IDLE":
+            raise DriveError(f"the drive is {state}: a task starts from IDLE "
+                             + ("(`clear` the fault first)" if state in ("FAULT", "ESTOP")
+                                else "(`disarm` first)"))
+        changes = []
+        for pid, want in task_parameters(self.path).items():
+            spec = by_id(pid)
+            assert spec is not None
+            have = self.client.read(spec)
+            if have != want:
+                self.client.write(spec, want)
+                changes.append((spec.name, format_value(spec, have), format_value(spec, want)))
+                progress(f"{spec.name}: {format_value(spec, have)} -> {format_value(spec, want)}")
+        return changes
+
+    def _setpoint(self, t: float) -> None:
+        task = self.scenario.task
+        self.client.send("TASK_SETPOINT", {"force_axes": 2, "f_d": task.normal_force_at(t),
+                                           "v_d": self.sign * task.tangential_speed_at(t)})
+
+    def _on_frame(self, msg: can.Message, rx: object) -> None:
+        self._messages.append(msg)
+        if not isinstance(rx, Received) or rx.name != "TORQUE_CMD":
+            return
+        cycle = int(rx.signals["cycle"])
+        state = int(rx.signals["drive_state"])
+        if state == 2 and self._k0 is None:
+            self._k0 = cycle
+        half = self.ratio // 2
+        if cycle % self.ratio != half:
+            return
+        if self._k0 is None:
+            self._setpoint(0.0)        # until RUNNING the set-point of t = 0 keeps coming
+        else:
+            n = (cycle - self._k0) % SYNC_MODULUS
+            self._t = n * self.tj
+            self._setpoint((n + self.ratio - half) * self.tj)
+
+    def run(self, progress: Callable[[float, Received | None], None] | None = None,
+            stop: threading.Event | None = None) -> TaskRun:
+        out = TaskRun(duration_s=self.scenario.task.duration)
+        wall0 = time.monotonic()
+        self.client.add_listener(self._on_frame)
+        try:
+            self._setpoint(0.0)
+            time.sleep(0.05)
+            self.client.command("ARM")
+            self.client.wait_state("ARMED", 2.0)
+            self.client.command("START")
+            self.client.wait_state("RUNNING", 5.0)
+            while self._t < self.scenario.task.duration:
+                if stop is not None and stop.is_set():
+                    out.stop_reason = "stopped by the operator"
+                    break
+                state = self.client.state()
+                if state != "RUNNING":
+                    out.stop_reason = f"the drive left RUNNING for {state} at t = {self._t:.3f} s"
+                    break
+                if progress is not None:
+                    progress(self._t / self.scenario.task.duration, None)
+                time.sleep(0.05)
+            else:
+                out.completed = True
+                out.stop_reason = "completed"
+        finally:
+            self.client.command("DISARM")
+            self.client.remove_listener(self._on_frame)
+        try:
+            self.client.wait_state(("IDLE", "FAULT", "ESTOP"), 2.0)
+        except DriveError:
+            pass
+        out.messages = list(self._messages)
+        out.wall_s = time.monotonic() - wall0
+        return out
