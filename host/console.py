@@ -4,6 +4,7 @@
     hdcon --interface socketcan --channel vcan0     # the firmware process, or a board
     hdcon --interface pcan --channel PCAN_USBBUS1   # any adapter python-can supports
     hdcon ... list sliding                          # one-shot: any shell command, then exit
+    hdcon ... set rho1 80 \; save                   # several, on one connection
 
 Without a command it is an interactive shell with history (~/.hdcon_history) and tab
 completion of commands, parameter names, trace signals and files. `help` lists the commands,
@@ -65,6 +66,10 @@ class Console(cmd.Cmd):
         self.client = DriveClient(conn.bus)
         self.scenario_path = scenario
         self._recorder: tuple[can.Listener, Path, Any] | None = None
+        self._task: tuple[threading.Thread, threading.Event] | None = None
+        self._task_runner: Any = None
+        self._task_result: Any = None
+        self._task_record: Path | None = None
         self.failed = False
         from hil.scenario import load_scenario
         self.scenario = load_scenario(scenario)
@@ -97,13 +102,18 @@ class Console(cmd.Cmd):
         """Greet the drive: its table, state and store. False if it does not answer."""
         try:
             tid = self.client.check_table()
-            st = self.client.wait_status(1.5)
         except DriveError as e:
             self.say(f"connected to {self.conn.description}, but: {e}")
             return False
+        try:
+            st = self.client.wait_status(3.0)
+        except DriveError:
+            self.say("the drive answers but sends no DRIVE_STATUS: is a cycle master (the "
+                     "plant or the bench) on the bus?")
+            st = {"fault_bits": 0}
         origin = format_value(by_name("store_state"), self.client.read(by_name("store_state")))
         seq = int(self.client.read(by_name("store_sequence")))
-        self.say(f"connected: {self.conn.description}; drive {self.client.state()}, "
+        self.say(f"connected: {self.conn.description}; drive {self.client.state() or '?'}, "
                  f"parameter table 0x{tid:04X}, parameters: {origin}"
                  + (f" (store #{seq})" if seq else ""))
         if int(st["fault_bits"]):
@@ -369,12 +379,31 @@ class Console(cmd.Cmd):
 
     # ------------------------------------------------------------ tasks
     def do_run(self, line: str) -> None:
-        """run [TASKFILE] [--record LOG]: configure the drive for the task (a scenario TOML;
-        default: the console's), arm, start, stream its set-points, disarm; then a summary."""
-        from .bus_log import decode_messages
-        from .run_summary import render_summary, summarize
+        """run [TASKFILE] [--record LOG] [--gains] [--background] | run stop | run result
+        Configure the drive for the task (a scenario TOML; default: the console's): its rates,
+        geometry, model and B0, and with --gains its gains too (else they stay as tuned); arm,
+        start, stream its set-points, disarm; then a summary of the run. With --background
+        the prompt comes back at once: tune, `monitor`, `trace` while it runs."""
         from .task_runner import TaskRunner
         args = _args(line)
+        if args[:1] == ["stop"]:
+            if self._task is None or not self._task[0].is_alive():
+                raise UsageError("no task is running")
+            self._task[1].set()
+            self._task[0].join(5.0)
+            self.say("task stopped")
+            return
+        if args[:1] == ["result"]:
+            if self._task is None:
+                raise UsageError("no task has run in the background")
+            if self._task[0].is_alive():
+                self.say(f"task running: t = {self._task_runner._t:.2f} s of "
+                         f"{self._task_runner.scenario.task.duration:g} s")
+            else:
+                self._report(self._task_result, self._task_runner)
+            return
+        if self._task is not None and self._task[0].is_alive():
+            raise UsageError("a task is running: `run stop` first")
         record = None
         if "--record" in args:
             i = args.index("--record")
@@ -382,23 +411,55 @@ class Console(cmd.Cmd):
                 raise UsageError("--record needs a file")
             record = Path(args[i + 1])
             del args[i:i + 2]
+        gains = "--gains" in args
+        background = "--background" in args
+        args = [a for a in args if a not in ("--gains", "--background")]
         path = Path(args[0]) if args else self.scenario_path
         runner = TaskRunner(self.client, path)
-        for name, old, new in runner.configure():
+        for name, old, new in runner.configure(gains=gains):
             self.say(f"  {name}: {old} -> {new}")
-        self.say(f"running {path.name} ({runner.scenario.task.duration:g} s) ...")
+        duration = runner.scenario.task.duration
+        stop = threading.Event()
+        self._task_runner, self._task_record = runner, record
+        if background:
+            def work() -> None:
+                try:
+                    self._task_result = runner.run(stop=stop)
+                except DriveError as e:
+                    self._task_result = e
+            thread = threading.Thread(target=work, name="task", daemon=True)
+            self._task = (thread, stop)
+            thread.start()
+            self.say(f"running {path.name} ({duration:g} s) in the background: "
+                     "`run result`, `run stop`")
+            return
+        self.say(f"running {path.name} ({duration:g} s) ...")
 
         def progress(frac: float, _: object) -> None:
-            self.stdout.write(f"\r  t = {frac * runner.scenario.task.duration:5.2f} s")
+            self.stdout.write(f"\r  t = {frac * duration:5.2f} s")
             self.stdout.flush()
-        result = runner.run(progress)
+        try:
+            result = runner.run(progress, stop=stop)
+        except KeyboardInterrupt:
+            stop.set()
+            raise
+        self._report(result, runner)
+
+    def _report(self, result: Any, runner: Any) -> None:
+        from .bus_log import decode_messages
+        from .run_summary import render_summary, summarize
+        if isinstance(result, Exception):
+            self.failed = True
+            self.say(f"task failed: {result}")
+            return
         self.say(f"\r  {result.stop_reason} in {result.wall_s:.1f} s wall clock")
-        if record is not None:
-            with can.Logger(str(record)) as logger:
+        if self._task_record is not None:
+            self._task_record.parent.mkdir(parents=True, exist_ok=True)
+            with can.Logger(str(self._task_record)) as logger:
                 for msg in result.messages:
                     logger.on_message_received(msg)
-            self.say(f"  frames recorded in {record}")
-        log = decode_messages(result.messages, source=str(path))
+            self.say(f"  frames recorded in {self._task_record}")
+        log = decode_messages(result.messages, source=str(runner.path))
         self.say(render_summary(summarize(log, surface=runner.scenario.surface)))
         if not result.completed:
             self.failed = True
@@ -498,6 +559,9 @@ class Console(cmd.Cmd):
         return True
 
     def close(self) -> None:
+        if self._task is not None and self._task[0].is_alive():
+            self._task[1].set()
+            self._task[0].join(5.0)
         if self._recorder is not None:
             self._stop_recording()
         self.client.close()
@@ -575,7 +639,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.command:
             if not ok:
                 return 2
-            console.onecmd(shlex.join(args.command))
+            # `hdcon set rho1 80 ';' save`: several commands on one connection (the loopback
+            # bench's drive lives as long as the console, so a set without save is lost)
+            words: list[str] = []
+            for word in args.command + [";"]:
+                if word != ";":
+                    words.append(word)
+                elif words:
+                    console.onecmd(shlex.join(words))
+                    words = []
+                    if console.failed:
+                        break
             return 1 if console.failed else 0
         _readline(console)
         console.say("type `help` for the commands, Tab completes, `quit` leaves")

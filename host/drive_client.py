@@ -21,7 +21,7 @@ import numpy as np
 
 from .parameter_table import ParamSpec, load_trace_signals, table_id
 from .parameters import by_name, format_value, range_text
-from .protocol import FrameRejected, Protocol, ProtocolError, Received, choices
+from .protocol import E2EStatus, FrameRejected, Protocol, ProtocolError, Received, choices
 
 FrameListener = Callable[[can.Message, "Received | FrameRejected | None"], None]
 
@@ -128,12 +128,21 @@ class DriveClient:
         self._notifier.stop()
 
     def send(self, name: str, signals: dict[str, object]) -> None:
+        """Encode and send one frame; listeners see it too (as candump would), so monitors and
+        recordings hold the host's own set-points and commands."""
         with self._enc_lock:
             msg = self.proto.encode(name, signals)
         try:
             self.bus.send(msg)
         except can.CanError as e:
             raise DriveError(f"the bus refused {name}: {e}; {CHECKS}") from e
+        msg.timestamp = time.time()
+        decoded = self.proto.db.decode_message(msg.arbitration_id, msg.data,
+                                               decode_choices=False)
+        sent = Received(name, {k: v for k, v in decoded.items() if k not in ("crc", "counter")},
+                        int(decoded["counter"]), E2EStatus.OK)
+        for fn in list(self._listeners):
+            fn(msg, sent)
 
     # ------------------------------------------------------------ state
     def state(self) -> str | None:
@@ -156,7 +165,8 @@ class DriveClient:
             left = deadline - time.monotonic()
             if left <= 0:
                 raise DriveError(f"the drive stayed {state} (wanted {' or '.join(wanted)})")
-            self.wait_status(min(left, 1.5))
+            self._status_event.clear()
+            self._status_event.wait(min(left, 0.1))
             state = self.state()
         return state
 

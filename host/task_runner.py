@@ -70,8 +70,12 @@ class TaskRunner:
         self._state: str | None = None
         self._t = 0.0
 
-    def configure(self, progress: Callable[[str], None] = lambda s: None) -> list[tuple[str, str, str]]:
-        """Write the task's parameters that differ from the drive's; returns the changes."""
+    def configure(self, progress: Callable[[str], None] = lambda s: None, *,
+                  gains: bool = False) -> list[tuple[str, str, str]]:
+        """Write the task's parameters that differ from the drive's; returns the changes.
+
+        The task defines its rates, geometry, model and B0 (its start pose): those are always
+        written. The live gains stay as the operator tuned them unless `gains` is set."""
         state = self.client.state() or self.client.wait_state(("IDLE", "FAULT", "ESTOP", "ARMED",
                                                                 "RUNNING"), 2.0)
         if state != "IDLE":
@@ -82,6 +86,8 @@ class TaskRunner:
         for pid, want in task_parameters(self.path).items():
             spec = by_id(pid)
             assert spec is not None
+            if spec.live and not gains and not spec.name.startswith("b0_"):
+                continue
             have = self.client.read(spec)
             if have != want:
                 self.client.write(spec, want)

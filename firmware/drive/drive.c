@@ -289,8 +289,11 @@ static void run_cycle(hdc_drive *drive)
     drive->meas_missing_run = joints_ok ? (uint16_t)0U : sat_inc16(drive->meas_missing_run);
 
     if (drive->state == HDC_DRIVE_ARMED && drive->start_requested && task_cycle && joints_ok
-        && drive->force_age == 0U && drive->setpoint_valid && drive->setpoint_age == 0U) {
-        /* the controller starts on a task cycle from this cycle's measurement */
+        && drive->force_age == 0U && drive->setpoint_valid
+        && drive->setpoint_age <= drive->limits.setpoint_max_age) {
+        /* the controller starts on a task cycle from this cycle's measurement, with a
+         * set-point no older than the running supervision accepts (a host need not send it
+         * in the very cycle before the task tick) */
         if (hdc_controller_init(&drive->ctl, &drive->cfg, &drive->meas) == HDC_OK) {
             drive->state = HDC_DRIVE_RUNNING;
             drive->start_requested = false;

@@ -1,6 +1,10 @@
 /* hdc-drive: the drive firmware as a Linux process on a SocketCAN interface.
  *
- *   hdc-drive --interface vcan0 [--config FILE] [--mode follow|master] ...
+ *   hdc-drive --interface vcan0 [--store FILE | --config FILE] [--mode follow|master] ...
+ *
+ * --store FILE: the parameter store (firmware/store) in a file with the STM32G474's geometry
+ *   (two 2 KiB pages); the drive boots from it and the console's `save` writes it.
+ * --config FILE: a raw hdc_config of this very build (the bench's), no store: SAVE refused.
  *
  * follow (default): lockstep with a cycle master; SYNC(k) closes cycle k and is answered with
  *   TORQUE_CMD(k). If no SYNC comes for --sync-watchdog-ms, the drive counts a missed SYNC
@@ -21,6 +25,7 @@
 #include <unistd.h>
 
 #include "config_file.h"
+#include "flash_file.h"
 #include "drive.h"
 #include "socketcan.h"
 
@@ -38,6 +43,7 @@ static void on_signal(int sig)
 typedef struct {
     const char *ifname;
     const char *config_path;
+    const char *store_path;
     const char *stats_path;
     int master;
     long sync_watchdog_ms;
@@ -271,6 +277,7 @@ static int parse(int argc, char **argv, options *o)
     int i;
     o->ifname = "vcan0";
     o->config_path = NULL;
+    o->store_path = NULL;
     o->stats_path = NULL;
     o->master = 0;
     o->sync_watchdog_ms = 20;
@@ -291,6 +298,8 @@ static int parse(int argc, char **argv, options *o)
             o->ifname = v;
         } else if (strcmp(a, "--config") == 0) {
             o->config_path = v;
+        } else if (strcmp(a, "--store") == 0) {
+            o->store_path = v;
         } else if (strcmp(a, "--stats") == 0) {
             o->stats_path = v;
         } else if (strcmp(a, "--mode") == 0) {
@@ -328,6 +337,8 @@ int main(int argc, char **argv)
 {
     static hdc_drive drive;
     static timing_stats stats;
+    static hdc_flash_file store_file;
+    hdc_flash store;
     hdc_config cfg;
     hdc_drive_limits limits;
     options o;
@@ -338,7 +349,7 @@ int main(int argc, char **argv)
     rc = parse(argc, argv, &o);
     if (rc != 0) {
         fprintf(rc > 0 ? stdout : stderr,
-                "usage: hdc-drive [--interface vcan0] [--config FILE] [--mode follow|master]\n"
+                "usage: hdc-drive [--interface vcan0] [--store FILE | --config FILE] [--mode follow|master]\n"
                 "                 [--sync-watchdog-ms 20] [--deadline-us 800] [--cycles N]\n"
                 "                 [--stats FILE] [--meas-hold-max 3]\n");
         return rc > 0 ? 0 : 2;
@@ -359,6 +370,22 @@ int main(int argc, char **argv)
         fprintf(stderr, "hdc-drive: the drive refused the configuration: %s\n", hdc_status_name(st));
         return 2;
     }
+    if (o.store_path != NULL) {
+        if (o.config_path != NULL) {
+            fprintf(stderr, "hdc-drive: --store and --config exclude each other\n");
+            return 2;
+        }
+        if (hdc_flash_file_open(&store_file, &store, o.store_path, 2048U, 2U) != HDC_FLASH_OK) {
+            fprintf(stderr, "hdc-drive: cannot use %s as the parameter store\n", o.store_path);
+            return 2;
+        }
+    }
+    hdc_drive_boot(&drive, o.store_path != NULL ? &store : NULL);
+    fprintf(stderr, "hdc-drive: parameters %s\n",
+            drive.store_origin == HDC_STORE_ORIGIN_LOADED ? "loaded from the store"
+            : drive.store_origin == HDC_STORE_ORIGIN_REJECTED ? "REJECTED from the store: defaults"
+            : drive.store_origin == HDC_STORE_ORIGIN_DEFAULTS ? "defaults (the store is empty)"
+            : "from the configuration (no store)");
     fd = hdc_socketcan_open(o.ifname);
     if (fd < 0) {
         return 2;
@@ -373,6 +400,9 @@ int main(int argc, char **argv)
     hdc_drive_shutdown(&drive); /* zero torque before leaving */
     (void)flush_tx(fd, &drive);
     close(fd);
+    if (o.store_path != NULL) {
+        hdc_flash_file_close(&store_file);
+    }
     write_stats(&o, &stats, &drive);
     fprintf(stderr, "hdc-drive: stopped after %lu cycles, zero torque commanded\n", stats.cycles);
     return rc == 0 ? 0 : 1;
