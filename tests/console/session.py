@@ -50,7 +50,7 @@ def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
     mark = "hdcon> monitor 4"
     first = c.wait_for(r"monitor 4\n(.*\n)*.*cycle\s+\d+", 10)
     seen_first = _cycles(first[first.rfind(mark):])[-1]
-    time.sleep(2.0 * c.slow)
+    time.sleep(2.5)
     later = c.screen()
     seen_later = _cycles(later[later.rfind(mark):])[-1]
     final = c.wait_for(r"monitor 4\n(.*\n)*hdcon> $", 20)

@@ -11,7 +11,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
-INCLUDES = ["-I" + str(FIRMWARE / d) for d in ("core/include", "protocol", "protocol/generated", "drive")]
+INCLUDES = ["-I" + str(FIRMWARE / d) for d in ("core/include", "protocol", "protocol/generated", "drive",
+                                                 "drive/generated", "store")]
 PORTABLE = sorted(
     p for p in FIRMWARE.rglob("*.c")
     if "ports" not in p.relative_to(FIRMWARE).parts

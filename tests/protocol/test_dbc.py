@@ -17,6 +17,11 @@ EXPECTED = {  # name: (ID, DLC, period ms or None, sender)
     "DRIVE_STATUS": (0x300, 8, 10, "DRIVE"),
     "PARAM_RESPONSE": (0x580, 8, None, "DRIVE"),
     "PARAM_REQUEST": (0x600, 8, None, "HOST"),
+    "TRACE_DATA": (0x5C0, 8, None, "DRIVE"),
+    "TRACE_STATUS": (0x5C1, 8, None, "DRIVE"),
+    "TRACE_CONFIG": (0x640, 8, None, "HOST"),
+    "TRACE_TRIGGER": (0x641, 8, None, "HOST"),
+    "TRACE_READ": (0x642, 5, None, "HOST"),
 }
 
 

@@ -33,7 +33,7 @@ M4_FLAGS    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
                --specs=rdimon.specs -ffunction-sections -fdata-sections
 
 M4_PORT_SRCS := $(sort $(wildcard $(M4_DIR)/*.c))
-M4_FW_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS)
+M4_FW_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS)
 M4_FW_OBJS   := $(patsubst %.c,$(M4_BUILD)/obj/%.o,$(M4_FW_SRCS))
 M4_OBJS      := $(M4_FW_OBJS) $(patsubst %.c,$(M4_BUILD)/obj/%.o,$(M4_PORT_SRCS))
 

@@ -1,0 +1,69 @@
+"""The console session of tests/console, typed into tmux against the firmware as its own
+process (hdc-drive on vcan0, its parameter store in a file) and the bench as another (the
+plant node), over real SocketCAN: what an engineer sees with a board on an adapter.
+
+The drive is power-cycled (killed and started again on the same store file) before the
+last console: what was saved must be what boots."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hil.vcan import DRIVE_BINARY
+from tests.console.session import full_session
+from tests.console.tmux_console import REPO, TmuxConsole, console_env_ok
+
+SLOW = 10.0   # the VM runs Python about ten times slower than the host
+
+
+class Process:
+    def __init__(self, argv: list[str], log: Path) -> None:
+        self.log = log.open("w")
+        self.proc = subprocess.Popen(argv, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT)
+        time.sleep(0.5)
+        if self.proc.poll() is not None:
+            raise RuntimeError(f"{argv[0]} exited at start: {log.read_text()}")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        self.log.close()
+
+
+def _drive(channel: str, store: Path, log: Path) -> Process:
+    return Process([str(DRIVE_BINARY), "--interface", channel, "--store", str(store),
+                    "--sync-watchdog-ms", "200"], log)
+
+
+def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: Path) -> None:
+    why = console_env_ok()
+    if why:
+        pytest.skip(why)
+    store = tmp_path / "drive_store.bin"
+    procs = {"drive": _drive(channel, store, tmp_path / "drive.log")}
+    procs["plant"] = Process([sys.executable, "-m", "hil.bench_node", "--interface", "socketcan",
+                              "--channel", channel, "--reply-timeout", "0.5"],
+                             tmp_path / "plant.log")
+    args = ["--interface", "socketcan", "--channel", channel]
+    console = TmuxConsole(args, tmp_path / "home", slow=SLOW)
+
+    def power_cycle_and_reconnect() -> TmuxConsole:
+        procs["drive"].stop()
+        procs["drive"] = _drive(channel, store, tmp_path / "drive2.log")
+        return TmuxConsole(args, tmp_path / "home", slow=SLOW)
+
+    try:
+        full_session(console, tmp_path, restart=power_cycle_and_reconnect)
+    finally:
+        console.close()
+        for p in procs.values():
+            p.stop()
+    assert "parameters loaded from the store" in (tmp_path / "drive2.log").read_text()
