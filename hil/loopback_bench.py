@@ -32,12 +32,14 @@ class StoreError(RuntimeError):
 
 class LoopbackBench:
     def __init__(self, *, scenario: Path = DEFAULT_SCENARIO, store_path: Path | None = None,
-                 speed: float = 1.0) -> None:
+                 speed: float = 1.0, with_plant: bool = True) -> None:
+        """with_plant=False: only the drive; the caller brings its own plant on connect()."""
         self.fw = drivecore.load("f32")
         self.channel = f"hdc-loopback-{next(_channels)}"
         self.scenario = load_scenario(scenario)
         self.store_path = store_path
         self.speed = speed
+        self.with_plant = with_plant
         self._buses: list[can.BusABC] = []
         self._flash_file: Any = None
         self.drive: InProcessDrive | None = None
@@ -68,7 +70,8 @@ class LoopbackBench:
         # the drive's configuration without a store: the scenario's; with one: what it holds
         cfg = firmware_config(self.fw, self.scenario, RunVariant("console"))
         self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store()).start()
-        self.node = PlantNode(self.scenario, self._bus(), speed=self.speed).start()
+        if self.with_plant:
+            self.node = PlantNode(self.scenario, self._bus(), speed=self.speed).start()
         return self
 
     def connect(self) -> can.BusABC:

@@ -229,8 +229,14 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(metrics, records))
     print(f"Outputs in {args.out}/")
     if args.pytest:
-        return subprocess.call([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                                "tests/vcan"], env={**os.environ, "HDC_VCAN": args.channel})
+        env = {**os.environ, "HDC_VCAN": args.channel}
+        rc = subprocess.call([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                              "tests/vcan"], env=env)
+        # the drive-agnostic suite, against hdc-drive on this vcan (tests/conftest.py --target)
+        rc_target = subprocess.call([sys.executable, "-m", "pytest", "-q", "-p",
+                                     "no:cacheprovider", "tests/target", "--target", "vcan",
+                                     "--channel", args.channel], env=env)
+        return rc or rc_target
     return 0
 
 

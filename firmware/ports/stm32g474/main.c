@@ -1,0 +1,100 @@
+/* The STM32G474 drive image: board, FDCAN1, the drive application, the control loop.
+ *
+ * Interrupts only move data: FDCAN1_IT0 empties RX FIFO 0 into the driver's ring, TIM6
+ * counts joint-timer updates. The drive itself runs in the main loop (drive_port.c), which
+ * busy-polls: a WFI would add up to a timer period of latency to a SYNC that lands between
+ * the check and the sleep. The watchdog is fed only when a control cycle completed. */
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "board.h"
+#include "drive_port.h"
+#include "fdcan.h"
+#include "g4_flash.h"
+#include "startup.h"
+
+#ifndef HDC_G4_CYCLE_MASTER
+#define HDC_G4_CYCLE_MASTER 0
+#endif
+
+#define CAN_BITRATE 1000000UL
+#define CAN_SAMPLE_POINT_PERMILLE 800U
+/* Longest main-loop pass without a completed cycle: a parameter SAVE erases two 2 KiB
+ * pages (up to ~25 ms each, datasheet DS12288 tERASE) and programs ~1 KiB; 128 ms covers
+ * it with margin, and still resets a hung loop well before a person could react. */
+#define WATCHDOG_MS 128U
+#define FLASH_BUSY_POLLS 8000000UL  /* > 40 ms of SR reads at 170 MHz */
+#define IRQ_PRIO_CAN 1U             /* the 3-deep RX FIFO must be emptied first */
+#define IRQ_PRIO_TIMER 2U
+
+/* The state the ISRs share with the main loop: the image's only mutable global.
+ *   can          written by FDCAN1_IT0 (ring head, ISR counters), read by the main loop
+ *   joint_ticks  incremented by TIM6 only, read by the main loop */
+typedef struct {
+    hdc_fdcan can;
+    volatile uint32_t joint_ticks;
+} hdc_g4_isr_shared;
+
+static hdc_g4_isr_shared g4_isr;
+
+void hdc_g4_fdcan1_it0_handler(void)
+{
+    hdc_fdcan_isr(&g4_isr.can);
+}
+
+void hdc_g4_tim6_handler(void)
+{
+    hdc_g4_joint_timer_ack();
+    g4_isr.joint_ticks = g4_isr.joint_ticks + 1U;
+}
+
+/* A drive that cannot start must not run: off the bus, no watchdog (it would only restart
+ * into the same failure), a debugger finds it here. */
+static void stop(void)
+{
+    hdc_g4_default_handler();
+}
+
+int main(void)
+{
+    hdc_g4_drive_port port; /* ~19 KiB, in main's frame on the CCM SRAM stack (link.ld) */
+    hdc_g4_flash flash;
+    hdc_flash medium;
+    const hdc_flash *store = 0;
+    hdc_fdcan_config can_cfg;
+
+    (void)hdc_g4_clock_init();
+    (void)hdc_g4_reset_by_watchdog();
+    hdc_g4_cycle_counter_init();
+    hdc_g4_can_board_init();
+
+    if (hdc_g4_flash_open(&flash, hdc_g4_flash_regs_block(), hdc_g4_store_region(),
+                          HDC_G4_STORE_OFFSET, HDC_G4_STORE_SIZE, FLASH_BUSY_POLLS,
+                          &medium) == HDC_FLASH_OK) {
+        store = &medium;
+    }
+    if (hdc_fdcan_timing_for(HDC_G4_FDCAN_KERNEL_HZ, CAN_BITRATE, CAN_SAMPLE_POINT_PERMILLE,
+                             &can_cfg.timing) != HDC_FDCAN_OK) {
+        stop();
+    }
+    can_cfg.std_ids = hdc_g4_drive_rx_ids(&can_cfg.std_id_count);
+    can_cfg.disable_retransmission = false;
+    if (hdc_fdcan_init(&g4_isr.can, hdc_g4_fdcan1(), hdc_g4_fdcan1_ram(), &can_cfg) != HDC_FDCAN_OK) {
+        stop();
+    }
+    if (hdc_g4_drive_port_init(&port, &g4_isr.can, &g4_isr.joint_ticks, store,
+                               HDC_G4_CYCLE_MASTER != 0) != HDC_OK) {
+        stop();
+    }
+    hdc_g4_irq_enable(HDC_G4_IRQ_FDCAN1_IT0, IRQ_PRIO_CAN);
+    hdc_g4_irq_enable(HDC_G4_IRQ_TIM6_DAC, IRQ_PRIO_TIMER);
+    if (!hdc_g4_joint_timer_start(hdc_g4_drive_port_timer_us(&port)) ||
+        !hdc_g4_watchdog_start(WATCHDOG_MS)) {
+        stop();
+    }
+    for (;;) {
+        if (hdc_g4_drive_port_poll(&port)) {
+            hdc_g4_watchdog_feed();
+        }
+    }
+}

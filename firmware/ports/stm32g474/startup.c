@@ -1,0 +1,93 @@
+/* Reset and vector table of the STM32G474 drive image (Cortex-M4F), in C.
+ *
+ * The reset handler grants the FPU first (CPACR, ARMv7-M B3.2.20): the core and the drive are
+ * built with -mfloat-abi=hard and the first VFP instruction would fault otherwise. Then it
+ * copies .data from flash, zeroes .bss (symbols from link.ld), points VTOR at the table and
+ * calls main. There is no C library start-up (-nostartfiles): nothing here needs one.
+ *
+ * Every vector this image does not use goes to hdc_g4_default_handler: a fault or an
+ * unexpected interrupt takes the node off the bus and stops; the independent watchdog
+ * (started by main before the control loop) then resets the part. */
+#include <stdint.h>
+
+#include "board.h"
+#include "startup.h"
+
+extern uint32_t __hdc_data_load[];
+extern uint32_t __hdc_data_start[];
+extern uint32_t __hdc_data_end[];
+extern uint32_t __hdc_bss_start[];
+extern uint32_t __hdc_bss_end[];
+extern uint32_t __hdc_stack_top[];
+
+#define SCB_VTOR (*(volatile uint32_t *)0xE000ED08UL)
+#define SCB_CPACR (*(volatile uint32_t *)0xE000ED88UL)
+
+void hdc_g4_reset_handler(void)
+{
+    uint32_t *src = __hdc_data_load;
+    uint32_t *dst = __hdc_data_start;
+    SCB_CPACR |= (0xFUL << 20); /* CP10, CP11 full access */
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    while (dst < __hdc_data_end) {
+        *dst++ = *src++;
+    }
+    for (dst = __hdc_bss_start; dst < __hdc_bss_end; ++dst) {
+        *dst = 0U;
+    }
+    SCB_VTOR = HDC_G4_FLASH_ADDR; /* the table is at the start of flash (link.ld) */
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    (void)main();
+    hdc_g4_default_handler();
+}
+
+void hdc_g4_default_handler(void)
+{
+    hdc_g4_irq_disable_all();
+    hdc_g4_can_silence();
+    for (;;) {
+    }
+}
+
+typedef void (*hdc_g4_handler)(void);
+
+/* The table as a struct, so that the stack pointer (an object address) and the handlers
+ * (function addresses) keep their own types: no pointer casts in ISO C. 16 system entries
+ * (the first is the stack), then the 102 interrupts of RM0440 table 97. */
+typedef struct {
+    uint32_t *initial_sp;
+    hdc_g4_handler system[15];
+    hdc_g4_handler irq[HDC_G4_IRQ_COUNT];
+} hdc_g4_vector_table;
+
+#define D1 hdc_g4_default_handler
+#define D2 D1, D1
+#define D5 D2, D2, D1
+#define D10 D5, D5
+
+__attribute__((section(".vectors"), used))
+const hdc_g4_vector_table hdc_g4_vectors = {
+    __hdc_stack_top,
+    {
+        hdc_g4_reset_handler, /* Reset */
+        D1,                   /* NMI (also flash ECC double error, RM0440 3.3.9) */
+        D1,                   /* HardFault */
+        D1,                   /* MemManage */
+        D1,                   /* BusFault (a stack overflow below CCM SRAM ends here) */
+        D1,                   /* UsageFault */
+        0, 0, 0, 0,           /* reserved */
+        D1,                   /* SVCall */
+        D1,                   /* DebugMon */
+        0,                    /* reserved */
+        D1,                   /* PendSV */
+        D1                    /* SysTick (not used) */
+    },
+    {
+        D10, D10, D1,               /* 0..20 */
+        hdc_g4_fdcan1_it0_handler,  /* 21 FDCAN1_IT0 */
+        D1,                         /* 22 FDCAN1_IT1 (line 1 not enabled) */
+        D10, D10, D10, D1,          /* 23..53 */
+        hdc_g4_tim6_handler,        /* 54 TIM6_DAC */
+        D10, D10, D10, D10, D5, D2  /* 55..101 */
+    }
+};

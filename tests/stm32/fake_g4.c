@@ -1,0 +1,792 @@
+/* Register-level fakes of the STM32G474's FDCAN and flash interface for the host tests of
+ * firmware/ports/stm32g474 (see fake_g4.h). The drivers are compiled with HDC_G4_FAKE_BUS=1:
+ * each register access calls hdc_g4_bus_read/hdc_g4_bus_write below, which play the part as
+ * RM0440 describes it (chapter 44 FDCAN, chapter 3 flash). The register blocks handed to the
+ * drivers are address tokens only; the values live in the arrays of this file.
+ *
+ * Test code: it keeps its state in file-scope statics, which the firmware may not. */
+#include "fake_g4.h"
+
+#include <stddef.h>
+#include <string.h>
+
+#include "fdcan.h"
+#include "g4_flash.h"
+#include "g4_mmio.h"
+
+#define LOG_MAX 512U
+#define REG(off) ((off) / 4U)
+
+/* ======================================================================================
+ * FDCAN */
+enum {
+    O_CREL = 0x000, O_ENDN = 0x004, O_DBTP = 0x00C, O_TEST = 0x010, O_RWD = 0x014,
+    O_CCCR = 0x018, O_NBTP = 0x01C, O_TSCC = 0x020, O_TSCV = 0x024, O_TOCC = 0x028,
+    O_TOCV = 0x02C, O_ECR = 0x040, O_PSR = 0x044, O_TDCR = 0x048, O_IR = 0x050,
+    O_RXGFC = 0x080, O_XIDAM = 0x084, O_HPMS = 0x088, O_RXF0S = 0x090, O_RXF0A = 0x094,
+    O_RXF1S = 0x098, O_TXBC = 0x0C0, O_TXFQS = 0x0C4, O_TXBRP = 0x0C8, O_TXBAR = 0x0CC,
+    O_TXBCR = 0x0D0, O_TXEFS = 0x0E4
+};
+
+#define CCCR_CONFIG_BITS 0x0000F3E4UL /* ASM, MON, DAR, TEST, FDOE, BRSE, PXHD, EFBI, TXP, NISO */
+
+static hdc_g4_fdcan_regs can_token;
+static uint32_t can_ram_words[HDC_FDCAN_RAM_WORDS];
+
+static struct {
+    uint32_t reg[0x100 / 4];
+    uint32_t init_lag, init_countdown, init_target;
+    int init_stuck;
+    uint32_t rx_fl, rx_gi, rx_pi;
+    uint32_t tx_put, tx_get, tx_free, tx_pending;
+    int bus_off;
+    uint32_t protected_violations, cce_refused, ack_errors, txbar_errors, ro_writes,
+        bad_access, recoveries_started, tx_cancelled, cancel_errors, lost, filtered, fifo1;
+    uint32_t log_len, log_off[LOG_MAX], log_val[LOG_MAX];
+} can;
+
+void fake_can_reset(void)
+{
+    memset(&can, 0, sizeof can);
+    memset(can_ram_words, 0xA5, sizeof can_ram_words); /* RAM content is random at power-up */
+    can.reg[REG(O_CREL)] = 0x32141218UL;
+    can.reg[REG(O_ENDN)] = 0x87654321UL;
+    can.reg[REG(O_CCCR)] = HDC_FDCAN_CCCR_INIT; /* RM0440 44.4.7 reset value: INIT = 1 */
+    can.reg[REG(O_NBTP)] = 0x06000A03UL;       /* reset value */
+    can.reg[REG(O_PSR)] = 0x00000707UL;
+    can.tx_free = HDC_FDCAN_TX_BUFFERS;
+    can.init_lag = 2U;
+    can.init_target = HDC_FDCAN_CCCR_INIT;
+}
+
+uint32_t fake_can_peek(uint32_t offset) { return can.reg[REG(offset) % (0x100 / 4)]; }
+void fake_can_poke(uint32_t offset, uint32_t value) { can.reg[REG(offset) % (0x100 / 4)] = value; }
+uint32_t fake_can_ram(uint32_t word) { return can_ram_words[word % HDC_FDCAN_RAM_WORDS]; }
+void fake_can_set_init_lag(uint32_t reads) { can.init_lag = reads; }
+void fake_can_set_init_stuck(int stuck) { can.init_stuck = stuck; }
+
+static void apply_init(uint32_t init)
+{
+    uint32_t *cccr = &can.reg[REG(O_CCCR)];
+    if (init != 0U) {
+        *cccr |= HDC_FDCAN_CCCR_INIT;
+    } else {
+        /* leaving INIT clears CCE (RM0440 44.4.7); during bus-off it starts the recovery */
+        *cccr &= ~(HDC_FDCAN_CCCR_INIT | HDC_FDCAN_CCCR_CCE);
+        if (can.bus_off) {
+            can.recoveries_started++;
+        }
+    }
+}
+
+static uint32_t can_rxf0s(void)
+{
+    return can.rx_fl | (can.rx_gi << 8) | (can.rx_pi << 16) |
+           (can.rx_fl == HDC_FDCAN_RX_FIFO_DEPTH ? HDC_FDCAN_RXF0S_F0F : 0U) |
+           ((can.reg[REG(O_IR)] & HDC_FDCAN_IR_RF0L) != 0U ? HDC_FDCAN_RXF0S_RF0L : 0U);
+}
+
+/* Time passes with every access: a pending INIT change lands after init_lag of them */
+static void can_clock(void)
+{
+    if (can.init_countdown > 0U) {
+        if (--can.init_countdown == 0U) {
+            apply_init(can.init_target);
+        }
+    }
+}
+
+void fake_can_settle(void)
+{
+    if (can.init_countdown > 0U) {
+        can.init_countdown = 0U;
+        apply_init(can.init_target);
+    }
+}
+
+static uint32_t can_read(uint32_t off)
+{
+    uint32_t v;
+    can_clock();
+    switch (off) {
+    case O_CCCR:
+        return can.reg[REG(O_CCCR)];
+    case O_ECR:
+        v = can.reg[REG(O_ECR)];
+        can.reg[REG(O_ECR)] &= ~(0xFFUL << 16); /* CEL is cleared by reading */
+        return v;
+    case O_PSR:
+        v = can.reg[REG(O_PSR)];
+        can.reg[REG(O_PSR)] |= 0x7UL;             /* LEC reads back 7 (no change) */
+        return v;
+    case O_RXF0S:
+        return can_rxf0s();
+    case O_TXFQS:
+        return can.tx_free | (can.tx_get << 8) | (can.tx_put << 16) |
+               (can.tx_free == 0U ? HDC_FDCAN_TXFQS_TFQF : 0U);
+    case O_TXBRP:
+        return can.tx_pending;
+    default:
+        return can.reg[REG(off)];
+    }
+}
+
+static int config_allowed(void)
+{
+    const uint32_t c = can.reg[REG(O_CCCR)];
+    return (c & HDC_FDCAN_CCCR_INIT) != 0U && (c & HDC_FDCAN_CCCR_CCE) != 0U;
+}
+
+static void can_write_cccr(uint32_t v)
+{
+    uint32_t *cccr = &can.reg[REG(O_CCCR)];
+    const uint32_t init_now = *cccr & HDC_FDCAN_CCCR_INIT;
+    if (((v ^ *cccr) & CCCR_CONFIG_BITS) != 0U) {
+        if (config_allowed()) {
+            *cccr = (*cccr & ~CCCR_CONFIG_BITS) | (v & CCCR_CONFIG_BITS);
+        } else {
+            can.protected_violations++;
+        }
+    }
+    /* clock stop: CSA follows CSR at once here */
+    *cccr = (*cccr & ~(HDC_FDCAN_CCCR_CSR | HDC_FDCAN_CCCR_CSA)) |
+            ((v & HDC_FDCAN_CCCR_CSR) != 0U ? (HDC_FDCAN_CCCR_CSR | HDC_FDCAN_CCCR_CSA) : 0U);
+    if ((v & HDC_FDCAN_CCCR_CCE) == 0U) {
+        *cccr &= ~HDC_FDCAN_CCCR_CCE;
+    } else if (init_now != 0U) {
+        *cccr |= HDC_FDCAN_CCCR_CCE;
+    } else {
+        can.cce_refused++; /* CCE without INIT has no effect */
+    }
+    if ((v & HDC_FDCAN_CCCR_INIT) != init_now || can.init_countdown > 0U) {
+        can.init_target = v & HDC_FDCAN_CCCR_INIT;
+        if (can.init_stuck) {
+            can.init_countdown = 0U;
+        } else if (can.init_lag == 0U) {
+            can.init_countdown = 0U;
+            apply_init(can.init_target);
+        } else {
+            can.init_countdown = can.init_lag;
+        }
+    }
+}
+
+static void can_write(uint32_t off, uint32_t v)
+{
+    uint32_t b;
+    can_clock();
+    if (can.log_len < LOG_MAX) {
+        can.log_off[can.log_len] = off;
+        can.log_val[can.log_len] = v;
+        can.log_len++;
+    }
+    switch (off) {
+    case O_CCCR:
+        can_write_cccr(v);
+        break;
+    case O_DBTP: case O_TEST: case O_RWD: case O_NBTP: case O_TSCC: case O_TOCC: case O_TDCR:
+    case O_RXGFC: case O_XIDAM: case O_TXBC:
+        if (config_allowed()) {
+            can.reg[REG(off)] = v;
+        } else {
+            can.protected_violations++;
+        }
+        break;
+    case O_IR:
+        can.reg[REG(O_IR)] &= ~v; /* write 1 to clear */
+        break;
+    case O_RXF0A:
+        if (can.rx_fl > 0U && (v & 0x7UL) == can.rx_gi) {
+            can.rx_gi = (can.rx_gi + 1U) % HDC_FDCAN_RX_FIFO_DEPTH;
+            can.rx_fl--;
+        } else {
+            can.ack_errors++;
+        }
+        break;
+    case O_TXBAR:
+        for (b = 0U; b < 32U; ++b) {
+            if ((v & (1UL << b)) == 0U) {
+                continue;
+            }
+            if (b == can.tx_put && can.tx_free > 0U && (can.tx_pending & (1UL << b)) == 0U) {
+                can.tx_pending |= 1UL << b;
+                can.tx_put = (can.tx_put + 1U) % HDC_FDCAN_TX_BUFFERS;
+                can.tx_free--;
+            } else {
+                can.txbar_errors++;
+            }
+        }
+        break;
+    case O_TXBCR:
+        if ((v & can.tx_pending) == can.tx_pending) {
+            for (b = 0U; b < HDC_FDCAN_TX_BUFFERS; ++b) {
+                can.tx_cancelled += (can.tx_pending >> b) & 1U;
+            }
+            can.tx_pending = 0U;
+            can.tx_get = can.tx_put;
+            can.tx_free = HDC_FDCAN_TX_BUFFERS;
+        } else {
+            can.cancel_errors++;
+        }
+        break;
+    case O_CREL: case O_ENDN: case O_TSCV: case O_TOCV: case O_ECR: case O_PSR: case O_HPMS:
+    case O_RXF0S: case O_RXF1S: case O_TXFQS: case O_TXBRP: case O_TXEFS:
+        can.ro_writes++;
+        break;
+    default:
+        can.reg[REG(off)] = v;
+        break;
+    }
+}
+
+/* Acceptance filtering as RM0440 44.3.? describes it: 0 = FIFO 0, 1 = FIFO 1, -1 = reject;
+ * *index = the matching element (-1: none) */
+static int filter(uint32_t id, int xtd, int rtr, int *index)
+{
+    const uint32_t g = can.reg[REG(O_RXGFC)];
+    uint32_t i, lss = (g >> 16) & 0x1FUL;
+    *index = -1;
+    if (rtr && (g & (xtd ? HDC_FDCAN_RXGFC_RRFE : HDC_FDCAN_RXGFC_RRFS)) != 0U) {
+        return -1;
+    }
+    if (!xtd) {
+        if (lss > HDC_FDCAN_STD_FILTERS) {
+            lss = HDC_FDCAN_STD_FILTERS;
+        }
+        for (i = 0U; i < lss; ++i) {
+            const uint32_t e = can_ram_words[HDC_FDCAN_RAM_STD_FILTER + i];
+            const uint32_t sft = e >> 30, sfec = (e >> 27) & 7U;
+            const uint32_t id1 = (e >> 16) & 0x7FFU, id2 = e & 0x7FFU;
+            int match;
+            switch (sft) {
+            case 0: match = id >= id1 && id <= id2; break;
+            case 1: match = id == id1 || id == id2; break;
+            case 2: match = (id & id2) == (id1 & id2); break;
+            default: match = 0; break;
+            }
+            if (!match || sfec == 0U) {
+                continue;
+            }
+            *index = (int)i;
+            if (sfec == 3U) {
+                return -1;
+            }
+            return (sfec == 2U || sfec == 6U) ? 1 : 0;
+        }
+    }
+    switch ((g >> (xtd ? 2U : 4U)) & 3U) {
+    case 0: return 0;
+    case 1: return 1;
+    default: return -1;
+    }
+}
+
+int fake_can_rx_push(uint32_t id, int xtd, int rtr, uint8_t dlc, const uint8_t *data)
+{
+    int index, dest;
+    uint32_t *el, i;
+    if ((can.reg[REG(O_CCCR)] & HDC_FDCAN_CCCR_INIT) != 0U) {
+        return 3; /* not on the bus */
+    }
+    dest = filter(id, xtd, rtr, &index);
+    if (dest < 0) {
+        can.filtered++;
+        return 2;
+    }
+    if (dest == 1) {
+        can.fifo1++;
+        return 4;
+    }
+    if (can.rx_fl == HDC_FDCAN_RX_FIFO_DEPTH) { /* blocking mode: the new frame is lost */
+        can.lost++;
+        can.reg[REG(O_IR)] |= HDC_FDCAN_IR_RF0L;
+        return 1;
+    }
+    el = &can_ram_words[HDC_FDCAN_RAM_RX_FIFO0 + can.rx_pi * HDC_FDCAN_ELEMENT_WORDS];
+    el[0] = (xtd ? (HDC_FDCAN_ELEM_XTD | (id & 0x1FFFFFFFUL)) : ((id & 0x7FFUL) << 18)) |
+            (rtr ? HDC_FDCAN_ELEM_RTR : 0U);
+    el[1] = ((uint32_t)(dlc & 0xFU) << 16) | 0x1234U | (index < 0 ? (1UL << 31) : ((uint32_t)index << 24));
+    for (i = 0U; i < 16U; ++i) {
+        el[2U + i] = 0U;
+    }
+    for (i = 0U; i < dlc && i < 8U; ++i) {
+        el[2U + i / 4U] |= (uint32_t)data[i] << (8U * (i % 4U));
+    }
+    can.rx_pi = (can.rx_pi + 1U) % HDC_FDCAN_RX_FIFO_DEPTH;
+    can.rx_fl++;
+    can.reg[REG(O_IR)] |= HDC_FDCAN_IR_RF0N;
+    if (can.rx_fl == HDC_FDCAN_RX_FIFO_DEPTH) {
+        can.reg[REG(O_IR)] |= HDC_FDCAN_IR_RF0F;
+    }
+    return 0;
+}
+
+int fake_can_tx_pop(uint32_t *t0, uint32_t *t1, uint32_t *d0, uint32_t *d1)
+{
+    const uint32_t bit = 1UL << can.tx_get;
+    const uint32_t *el;
+    if ((can.tx_pending & bit) == 0U || can.bus_off ||
+        (can.reg[REG(O_CCCR)] & HDC_FDCAN_CCCR_INIT) != 0U) {
+        return 0;
+    }
+    el = &can_ram_words[HDC_FDCAN_RAM_TX_BUFFER + can.tx_get * HDC_FDCAN_ELEMENT_WORDS];
+    *t0 = el[0];
+    *t1 = el[1];
+    *d0 = el[2];
+    *d1 = el[3];
+    can.tx_pending &= ~bit;
+    can.tx_get = (can.tx_get + 1U) % HDC_FDCAN_TX_BUFFERS;
+    can.tx_free++;
+    can.reg[REG(O_IR)] |= HDC_FDCAN_IR_TC;
+    return 1;
+}
+
+void fake_can_bus_off(void)
+{
+    can.bus_off = 1;
+    can.reg[REG(O_ECR)] = (can.reg[REG(O_ECR)] & ~0xFFUL) | 0xF8UL;
+    can.reg[REG(O_PSR)] |= HDC_FDCAN_PSR_BO | HDC_FDCAN_PSR_EP | HDC_FDCAN_PSR_EW;
+    can.reg[REG(O_IR)] |= HDC_FDCAN_IR_BO;
+    can.reg[REG(O_CCCR)] |= HDC_FDCAN_CCCR_INIT; /* the node leaves the bus by itself */
+    can.init_countdown = 0U;
+}
+
+int fake_can_recovery_done(void)
+{
+    if (!can.bus_off || (can.reg[REG(O_CCCR)] & HDC_FDCAN_CCCR_INIT) != 0U) {
+        return 0; /* nobody started the recovery */
+    }
+    can.bus_off = 0;
+    can.reg[REG(O_ECR)] &= ~0x7FFFUL;
+    can.reg[REG(O_PSR)] &= ~(HDC_FDCAN_PSR_BO | HDC_FDCAN_PSR_EP | HDC_FDCAN_PSR_EW);
+    can.reg[REG(O_IR)] |= HDC_FDCAN_IR_BO;
+    return 1;
+}
+
+void fake_can_set_errors(uint32_t tec, uint32_t rec, int rp, uint32_t cel, uint32_t psr_bits)
+{
+    can.reg[REG(O_ECR)] = (tec & 0xFFU) | ((rec & 0x7FU) << 8) | (rp ? (1UL << 15) : 0U) |
+                          ((cel & 0xFFU) << 16);
+    can.reg[REG(O_PSR)] = psr_bits;
+}
+
+uint32_t fake_can_stat(const char *name)
+{
+    static const struct { const char *name; const uint32_t *value; } table[] = {
+        {"protected_violations", &can.protected_violations}, {"cce_refused", &can.cce_refused},
+        {"ack_errors", &can.ack_errors}, {"txbar_errors", &can.txbar_errors},
+        {"ro_writes", &can.ro_writes}, {"bad_access", &can.bad_access},
+        {"recoveries_started", &can.recoveries_started}, {"tx_cancelled", &can.tx_cancelled},
+        {"cancel_errors", &can.cancel_errors}, {"lost", &can.lost}, {"filtered", &can.filtered},
+        {"fifo1", &can.fifo1}, {"rx_fill", &can.rx_fl}, {"tx_pending", &can.tx_pending},
+        {"tx_free", &can.tx_free}};
+    size_t i;
+    for (i = 0U; i < sizeof table / sizeof table[0]; ++i) {
+        if (strcmp(name, table[i].name) == 0) {
+            return *table[i].value;
+        }
+    }
+    return 0xDEADBEEFUL;
+}
+
+uint32_t fake_can_log_len(void) { return can.log_len; }
+uint32_t fake_can_log_offset(uint32_t i) { return i < can.log_len ? can.log_off[i] : 0xFFFFFFFFUL; }
+uint32_t fake_can_log_value(uint32_t i) { return i < can.log_len ? can.log_val[i] : 0U; }
+
+/* ---- driver through the fake ---- */
+static hdc_fdcan drv;
+
+int h_can_timing(uint32_t kernel_hz, uint32_t bitrate, uint32_t sp_permille, uint32_t *prescaler,
+                 uint32_t *tseg1, uint32_t *tseg2, uint32_t *sjw)
+{
+    hdc_fdcan_bit_timing t;
+    const int st = hdc_fdcan_timing_for(kernel_hz, bitrate, (uint16_t)sp_permille, &t);
+    if (st == HDC_FDCAN_OK) {
+        *prescaler = t.prescaler;
+        *tseg1 = t.tseg1;
+        *tseg2 = t.tseg2;
+        *sjw = t.sjw;
+    }
+    return st;
+}
+
+int h_can_init(const uint16_t *ids, uint32_t count, uint32_t kernel_hz, uint32_t bitrate,
+               int disable_retransmission)
+{
+    hdc_fdcan_config cfg;
+    int st = hdc_fdcan_timing_for(kernel_hz, bitrate, 800U, &cfg.timing);
+    if (st != HDC_FDCAN_OK) {
+        return st;
+    }
+    cfg.std_ids = ids;
+    cfg.std_id_count = (uint8_t)(count > 255U ? 255U : count);
+    cfg.disable_retransmission = disable_retransmission != 0;
+    return hdc_fdcan_init(&drv, &can_token, can_ram_words, &cfg);
+}
+
+void h_can_isr(void) { hdc_fdcan_isr(&drv); }
+hdc_fdcan *h_can_driver(void);
+hdc_fdcan *h_can_driver(void) { return &drv; }
+
+int h_can_receive(uint32_t *id, uint8_t *dlc, uint8_t *data)
+{
+    hdc_fdcan_frame f;
+    if (!hdc_fdcan_receive(&drv, &f)) {
+        return 0;
+    }
+    *id = f.id;
+    *dlc = f.dlc;
+    memcpy(data, f.data, 8U);
+    return 1;
+}
+
+int h_can_send(uint32_t id, uint8_t dlc, const uint8_t *data)
+{
+    hdc_fdcan_frame f;
+    f.id = id;
+    f.dlc = dlc;
+    memcpy(f.data, data, 8U);
+    return hdc_fdcan_send(&drv, &f);
+}
+
+uint32_t h_can_tx_free(void) { return hdc_fdcan_tx_free(&drv); }
+void h_can_service(void) { hdc_fdcan_service(&drv); }
+
+uint32_t h_can_stat(const char *name)
+{
+    const hdc_fdcan_counters *c = &drv.counters;
+    const hdc_fdcan_errors *e = &drv.errors;
+    if (strcmp(name, "rx_frames") == 0) return c->rx_frames;
+    if (strcmp(name, "rx_ring_overruns") == 0) return c->rx_ring_overruns;
+    if (strcmp(name, "rx_fifo_lost") == 0) return c->rx_fifo_lost;
+    if (strcmp(name, "rx_fifo_full") == 0) return c->rx_fifo_full;
+    if (strcmp(name, "rx_rejected") == 0) return c->rx_rejected;
+    if (strcmp(name, "bus_off_events") == 0) return c->bus_off_events;
+    if (strcmp(name, "error_passive_events") == 0) return c->error_passive_events;
+    if (strcmp(name, "warning_events") == 0) return c->warning_events;
+    if (strcmp(name, "bus_off_recoveries") == 0) return c->bus_off_recoveries;
+    if (strcmp(name, "tx_frames") == 0) return c->tx_frames;
+    if (strcmp(name, "tx_fifo_full") == 0) return c->tx_fifo_full;
+    if (strcmp(name, "tx_bus_off_drops") == 0) return c->tx_bus_off_drops;
+    if (strcmp(name, "protocol_errors") == 0) return c->protocol_errors;
+    if (strcmp(name, "tec") == 0) return e->tec;
+    if (strcmp(name, "rec") == 0) return e->rec;
+    if (strcmp(name, "rx_error_passive") == 0) return e->rx_error_passive;
+    if (strcmp(name, "error_passive") == 0) return e->error_passive;
+    if (strcmp(name, "warning") == 0) return e->warning;
+    if (strcmp(name, "bus_off") == 0) return e->bus_off;
+    if (strcmp(name, "last_error_code") == 0) return e->last_error_code;
+    if (strcmp(name, "recovering") == 0) return drv.recovering;
+    return 0xDEADBEEFUL;
+}
+
+/* ======================================================================================
+ * Flash interface and the store region (8 KiB at flash offset 0x7E000) */
+#define FL_REGION_OFFSET 0x7E000UL
+#define FL_REGION_WORDS (0x2000U / 4U)
+enum { F_ACR = 0x00, F_KEYR = 0x08, F_SR = 0x10, F_CR = 0x14, F_OPTR = 0x20 };
+
+static hdc_g4_flash_regs flash_token;
+static uint32_t flash_region_words[FL_REGION_WORDS];
+
+static struct {
+    uint32_t reg[0x40 / 4];
+    int dual_bank;
+    uint8_t wrp[256];
+    uint32_t key_state;
+    int locked_out, latch_valid, stuck;
+    uint32_t latch_word, latch_value, busy_reads, busy_left;
+    uint32_t erases, programs, pgserr, pgaerr, progerr, wrperr, bad_access, erase_outside,
+        cache_resets, cache_reset_misuse, key_errors, writes_while_locked, writes_while_busy,
+        unlocks, relocks;
+} fl;
+
+void fake_flash_reset(int dual_bank)
+{
+    memset(&fl, 0, sizeof fl);
+    memset(flash_region_words, 0x5A, sizeof flash_region_words); /* not erased */
+    fl.dual_bank = dual_bank;
+    fl.reg[REG(F_ACR)] = 0x00000600UL | HDC_FLASH_ACR_PRFTEN | 4U; /* caches on, 4 WS */
+    fl.reg[REG(F_CR)] = HDC_FLASH_CR_LOCK | (1UL << 30);            /* LOCK, OPTLOCK */
+    fl.reg[REG(F_OPTR)] = 0xFFEFF8AAUL & ~(dual_bank ? 0U : HDC_FLASH_OPTR_DBANK);
+    if (dual_bank) {
+        fl.reg[REG(F_OPTR)] |= HDC_FLASH_OPTR_DBANK;
+    }
+    fl.busy_reads = 3U;
+}
+
+uint8_t fake_flash_byte(uint32_t offset)
+{
+    offset %= FL_REGION_WORDS * 4U;
+    return (uint8_t)(flash_region_words[offset / 4U] >> (8U * (offset % 4U)));
+}
+
+void fake_flash_set_byte(uint32_t offset, uint8_t value)
+{
+    uint32_t *w;
+    offset %= FL_REGION_WORDS * 4U;
+    w = &flash_region_words[offset / 4U];
+    *w = (*w & ~(0xFFUL << (8U * (offset % 4U)))) | ((uint32_t)value << (8U * (offset % 4U)));
+}
+
+void fake_flash_protect_page(uint32_t global_page) { fl.wrp[global_page % 256U] = 1U; }
+void fake_flash_set_busy_reads(uint32_t reads) { fl.busy_reads = reads; }
+void fake_flash_set_stuck_busy(int stuck) { fl.stuck = stuck; }
+void fake_flash_poke_sr(uint32_t bits) { fl.reg[REG(F_SR)] |= bits; }
+uint32_t fake_flash_peek(uint32_t offset) { return fl.reg[REG(offset) % (0x40 / 4)]; }
+
+static uint32_t fl_page_size(void) { return fl.dual_bank ? 2048U : 4096U; }
+
+static uint32_t fl_global_page_of_word(uint32_t word)
+{
+    return (FL_REGION_OFFSET + word * 4U) / fl_page_size();
+}
+
+static int fl_busy(void) { return fl.stuck || fl.busy_left > 0U; }
+
+static void fl_start(uint32_t cr)
+{
+    const uint32_t errors = fl.reg[REG(F_SR)] & HDC_FLASH_SR_ERRORS;
+    uint32_t page, first, w;
+    if (errors != 0U || (cr & HDC_FLASH_CR_PG) != 0U || (cr & HDC_FLASH_CR_PER) == 0U) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGSERR;
+        fl.pgserr++;
+        return;
+    }
+    page = (cr >> HDC_FLASH_CR_PNB_POS) & HDC_FLASH_CR_PNB_MASK;
+    if (fl.dual_bank && (cr & HDC_FLASH_CR_BKER) != 0U) {
+        page += 128U;
+    }
+    if (fl.wrp[page] != 0U) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_WRPERR;
+        fl.wrperr++;
+        return;
+    }
+    first = page * fl_page_size();
+    if (first < FL_REGION_OFFSET || first + fl_page_size() > FL_REGION_OFFSET + FL_REGION_WORDS * 4U) {
+        fl.erase_outside++; /* would have erased code */
+        return;
+    }
+    for (w = 0U; w < fl_page_size() / 4U; ++w) {
+        flash_region_words[(first - FL_REGION_OFFSET) / 4U + w] = 0xFFFFFFFFUL;
+    }
+    fl.erases++;
+    fl.busy_left = fl.busy_reads;
+}
+
+static void fl_write_reg(uint32_t off, uint32_t v)
+{
+    uint32_t *r = &fl.reg[REG(off)];
+    switch (off) {
+    case F_KEYR:
+        if (fl.locked_out) {
+            fl.key_errors++;
+        } else if (fl.key_state == 0U && v == HDC_FLASH_KEY1) {
+            fl.key_state = 1U;
+        } else if (fl.key_state == 1U && v == HDC_FLASH_KEY2) {
+            fl.key_state = 0U;
+            fl.reg[REG(F_CR)] &= ~HDC_FLASH_CR_LOCK;
+            fl.unlocks++;
+        } else {
+            fl.locked_out = 1; /* RM0440 3.3.5: a wrong sequence locks CR until reset */
+            fl.key_errors++;
+        }
+        break;
+    case F_SR:
+        *r &= ~(v & (HDC_FLASH_SR_ERRORS | HDC_FLASH_SR_EOP));
+        break;
+    case F_CR:
+        if ((*r & HDC_FLASH_CR_LOCK) != 0U) {
+            fl.writes_while_locked++;
+            break;
+        }
+        if (fl_busy()) {
+            fl.writes_while_busy++;
+        }
+        if ((v & HDC_FLASH_CR_LOCK) != 0U) {
+            fl.relocks++;
+        }
+        *r = v & ~HDC_FLASH_CR_STRT;
+        if ((v & HDC_FLASH_CR_STRT) != 0U) {
+            fl_start(v);
+        }
+        break;
+    case F_ACR:
+        if ((v & HDC_FLASH_ACR_DCRST) != 0U) {
+            if ((v & HDC_FLASH_ACR_DCEN) == 0U) {
+                fl.cache_resets++;
+            } else {
+                fl.cache_reset_misuse++;
+            }
+        }
+        *r = v;
+        break;
+    case F_OPTR:
+        fl.bad_access++;
+        break;
+    default:
+        *r = v;
+        break;
+    }
+}
+
+static uint32_t fl_read_reg(uint32_t off)
+{
+    if (off == F_SR) {
+        const uint32_t v = fl.reg[REG(F_SR)] | (fl_busy() ? HDC_FLASH_SR_BSY : 0U);
+        if (fl.busy_left > 0U) {
+            fl.busy_left--;
+        }
+        return v;
+    }
+    return fl.reg[REG(off)];
+}
+
+static void fl_write_mem(uint32_t word, uint32_t v)
+{
+    const uint32_t cr = fl.reg[REG(F_CR)];
+    uint32_t d;
+    if ((cr & HDC_FLASH_CR_PG) == 0U || (cr & HDC_FLASH_CR_LOCK) != 0U ||
+        (fl.reg[REG(F_SR)] & HDC_FLASH_SR_ERRORS) != 0U) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGSERR; /* a write without PG (RM0440 3.7.5) */
+        fl.pgserr++;
+        fl.latch_valid = 0;
+        return;
+    }
+    if (fl_busy()) {
+        fl.writes_while_busy++;
+    }
+    if (!fl.latch_valid) {
+        if ((word % 2U) != 0U) {
+            fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGAERR;
+            fl.pgaerr++;
+            return;
+        }
+        fl.latch_valid = 1;
+        fl.latch_word = word;
+        fl.latch_value = v;
+        return;
+    }
+    fl.latch_valid = 0;
+    if (word != fl.latch_word + 1U) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGAERR;
+        fl.pgaerr++;
+        return;
+    }
+    d = fl.latch_word;
+    if (fl.wrp[fl_global_page_of_word(d)] != 0U) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_WRPERR;
+        fl.wrperr++;
+        return;
+    }
+    if ((flash_region_words[d] != 0xFFFFFFFFUL || flash_region_words[d + 1U] != 0xFFFFFFFFUL) &&
+        !(fl.latch_value == 0U && v == 0U)) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PROGERR; /* RM0440 3.7.5 PROGERR */
+        fl.progerr++;
+        return;
+    }
+    flash_region_words[d] &= fl.latch_value;
+    flash_region_words[d + 1U] &= v;
+    fl.programs++;
+    fl.busy_left = fl.busy_reads;
+}
+
+uint32_t fake_flash_stat(const char *name)
+{
+    static const struct { const char *name; const uint32_t *value; } table[] = {
+        {"erases", &fl.erases}, {"programs", &fl.programs}, {"pgserr", &fl.pgserr},
+        {"pgaerr", &fl.pgaerr}, {"progerr", &fl.progerr}, {"wrperr", &fl.wrperr},
+        {"bad_access", &fl.bad_access}, {"erase_outside", &fl.erase_outside},
+        {"cache_resets", &fl.cache_resets}, {"cache_reset_misuse", &fl.cache_reset_misuse},
+        {"key_errors", &fl.key_errors}, {"writes_while_locked", &fl.writes_while_locked},
+        {"writes_while_busy", &fl.writes_while_busy}, {"unlocks", &fl.unlocks},
+        {"relocks", &fl.relocks}};
+    size_t i;
+    for (i = 0U; i < sizeof table / sizeof table[0]; ++i) {
+        if (strcmp(name, table[i].name) == 0) {
+            return *table[i].value;
+        }
+    }
+    return 0xDEADBEEFUL;
+}
+
+/* ---- backend through the hdc_flash interface ---- */
+static hdc_g4_flash flash_state;
+static hdc_flash medium;
+
+int h_flash_open(uint32_t region_offset, uint32_t region_size, uint32_t poll_limit,
+                 uint32_t *page_size, uint32_t *page_count, uint32_t *write_unit)
+{
+    const int st = hdc_g4_flash_open(&flash_state, &flash_token, flash_region_words, region_offset,
+                                     region_size, poll_limit, &medium);
+    if (st == HDC_FLASH_OK) {
+        *page_size = medium.page_size;
+        *page_count = medium.page_count;
+        *write_unit = medium.write_unit;
+    }
+    return st;
+}
+
+int h_flash_read(uint32_t offset, uint8_t *dst, uint32_t len)
+{
+    return medium.ops->read(medium.ctx, offset, dst, len);
+}
+
+int h_flash_erase(uint32_t page) { return medium.ops->erase_page(medium.ctx, page); }
+
+int h_flash_program(uint32_t offset, const uint8_t *src, uint32_t len)
+{
+    return medium.ops->program(medium.ctx, offset, src, len);
+}
+
+uint32_t h_flash_last_error_flags(void) { return flash_state.last_error_flags; }
+hdc_g4_flash_regs *h_flash_regs_token(void); /* for port_harness.c */
+volatile uint32_t *h_flash_region(void);
+hdc_g4_flash_regs *h_flash_regs_token(void) { return &flash_token; }
+volatile uint32_t *h_flash_region(void) { return flash_region_words; }
+
+/* ======================================================================================
+ * The bus: every register access of the drivers */
+static int within(uintptr_t a, const void *base, size_t size, uint32_t *off)
+{
+    const uintptr_t b = (uintptr_t)base;
+    if (a >= b && a < b + size && ((a - b) % 4U) == 0U) {
+        *off = (uint32_t)(a - b);
+        return 1;
+    }
+    return 0;
+}
+
+uint32_t hdc_g4_bus_read(const volatile uint32_t *reg)
+{
+    const uintptr_t a = (uintptr_t)reg;
+    uint32_t off;
+    if (within(a, &can_token, sizeof can_token, &off)) {
+        return can_read(off);
+    }
+    if (within(a, &flash_token, sizeof flash_token, &off)) {
+        return fl_read_reg(off);
+    }
+    if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
+        return flash_region_words[off / 4U];
+    }
+    can.bad_access++;
+    fl.bad_access++;
+    return 0U;
+}
+
+void hdc_g4_bus_write(volatile uint32_t *reg, uint32_t value)
+{
+    const uintptr_t a = (uintptr_t)reg;
+    uint32_t off;
+    if (within(a, &can_token, sizeof can_token, &off)) {
+        can_write(off, value);
+    } else if (within(a, &flash_token, sizeof flash_token, &off)) {
+        fl_write_reg(off, value);
+    } else if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
+        fl_write_mem(off / 4U, value);
+    } else {
+        can.bad_access++;
+        fl.bad_access++;
+    }
+}

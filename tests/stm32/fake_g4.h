@@ -1,0 +1,62 @@
+/* Register-level fakes of the STM32G474's FDCAN1 and flash interface, and the harness
+ * calls the Python tests make (through cffi). Built natively with gcc, together with the
+ * port's fdcan.c and g4_flash.c compiled with HDC_G4_FAKE_BUS=1, so that every register
+ * access of the drivers lands in hdc_g4_bus_read / hdc_g4_bus_write here.
+ *
+ * This header is also the cffi cdef: plain declarations only, no preprocessor lines
+ * beyond the guard. */
+#ifndef FAKE_G4_H
+#define FAKE_G4_H
+
+#include <stdint.h>
+
+/* ---- FDCAN fake ---- */
+void fake_can_reset(void);
+uint32_t fake_can_peek(uint32_t offset);            /* register by byte offset, no side effect */
+void fake_can_poke(uint32_t offset, uint32_t value); /* set a register's stored value */
+uint32_t fake_can_ram(uint32_t word);               /* message RAM word */
+void fake_can_set_init_lag(uint32_t reads);         /* CCCR reads before INIT follows a write */
+void fake_can_set_init_stuck(int stuck);            /* INIT never follows: a dead kernel clock */
+void fake_can_settle(void);                          /* time passes: a pending INIT change lands */
+int fake_can_rx_push(uint32_t id, int xtd, int rtr, uint8_t dlc, const uint8_t *data);
+int fake_can_tx_pop(uint32_t *t0, uint32_t *t1, uint32_t *d0, uint32_t *d1);
+void fake_can_bus_off(void);                        /* TEC > 255: PSR.BO, IR.BO, INIT set */
+int fake_can_recovery_done(void);                   /* 129 x 11 recessive bits seen */
+void fake_can_set_errors(uint32_t tec, uint32_t rec, int rp, uint32_t cel, uint32_t psr_bits);
+uint32_t fake_can_stat(const char *name);
+uint32_t fake_can_log_len(void);
+uint32_t fake_can_log_offset(uint32_t i);
+uint32_t fake_can_log_value(uint32_t i);
+
+/* ---- the FDCAN driver through the fake ---- */
+int h_can_timing(uint32_t kernel_hz, uint32_t bitrate, uint32_t sp_permille, uint32_t *prescaler,
+                 uint32_t *tseg1, uint32_t *tseg2, uint32_t *sjw);
+int h_can_init(const uint16_t *ids, uint32_t count, uint32_t kernel_hz, uint32_t bitrate,
+               int disable_retransmission);
+void h_can_isr(void);
+int h_can_receive(uint32_t *id, uint8_t *dlc, uint8_t *data);
+int h_can_send(uint32_t id, uint8_t dlc, const uint8_t *data);
+uint32_t h_can_tx_free(void);
+void h_can_service(void);
+uint32_t h_can_stat(const char *name);
+
+/* ---- flash fake: the 8 KiB store region at 0x0807E000 and the FLASH registers ---- */
+void fake_flash_reset(int dual_bank);
+uint8_t fake_flash_byte(uint32_t offset);           /* offset within the region */
+void fake_flash_set_byte(uint32_t offset, uint8_t value);
+void fake_flash_protect_page(uint32_t global_page); /* WRP: writes and erases refused */
+void fake_flash_set_busy_reads(uint32_t reads);     /* SR reads with BSY after an operation */
+void fake_flash_set_stuck_busy(int stuck);
+void fake_flash_poke_sr(uint32_t bits);             /* an error flag left from before */
+uint32_t fake_flash_peek(uint32_t offset);
+uint32_t fake_flash_stat(const char *name);
+
+/* ---- the flash backend through the hdc_flash interface ---- */
+int h_flash_open(uint32_t region_offset, uint32_t region_size, uint32_t poll_limit,
+                 uint32_t *page_size, uint32_t *page_count, uint32_t *write_unit);
+int h_flash_read(uint32_t offset, uint8_t *dst, uint32_t len);
+int h_flash_erase(uint32_t page);
+int h_flash_program(uint32_t offset, const uint8_t *src, uint32_t len);
+uint32_t h_flash_last_error_flags(void);
+
+#endif

@@ -1,0 +1,14 @@
+/* cdef of port_harness.c (no preprocessor lines beyond the guard) */
+#ifndef PORT_HARNESS_H
+#define PORT_HARNESS_H
+#include <stdint.h>
+int h_port_init(int master);
+uint32_t h_port_rx_id(uint32_t i);
+int h_port_poll(void);
+void h_port_tick(void);
+uint32_t h_port_timer_us(void);
+uint32_t h_port_joint_period_us(void);
+uint32_t h_port_state(void);
+uint32_t h_port_timer_restarts(void);
+uint32_t h_port_tick_time(void);
+#endif
