@@ -243,6 +243,7 @@ class Console(cmd.Cmd):
 
     def _live(self, seconds: float | None, render: Any) -> None:
         tracker, feed = self._tracker()
+        self.client.decode_all = True       # the tip velocity comes from the joint frames
         self.client.add_listener(feed)
         drawn = 0
         end = None if seconds is None else time.monotonic() + seconds
@@ -262,6 +263,7 @@ class Console(cmd.Cmd):
             self.stdout.write(SHOW)
             self.stdout.flush()
             self.client.remove_listener(feed)
+            self.client.decode_all = False
 
     def do_monitor(self, line: str) -> None:
         """monitor [SECONDS]: live telemetry (state, cycle, F and v against the set-points,

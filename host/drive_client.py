@@ -90,7 +90,11 @@ class DriveClient:
         self.last_status_time: float | None = None
         self.last_torque: dict[str, float] | None = None
         self.host_e2e_rejects = 0
+        self.listener_errors: list[str] = []
         self._status_event = threading.Event()
+        self._raw_only = {self.proto.message(n).frame_id
+                          for n in ("SYNC", "JOINT1_MEAS", "JOINT2_MEAS")}
+        self.decode_all = False   # set while a view needs the joint frames (the monitor)
         self._notifier = can.Notifier(bus, [self._on_message], timeout=0.05)
 
     # ------------------------------------------------------------ receiving
@@ -103,6 +107,15 @@ class DriveClient:
 
     def _on_message(self, msg: can.Message) -> None:
         rx: Received | FrameRejected | None
+        if msg.arbitration_id in self._raw_only and not self.decode_all:
+            # SYNC and the joint frames are 3 of every 4 frames at 1 kHz: decoded only when a
+            # view needs them, so a loaded host keeps up with what it must answer
+            for fn in list(self._listeners):
+                try:
+                    fn(msg, None)
+                except Exception as e:  # noqa: BLE001
+                    self.listener_errors.append(f"{getattr(fn, '__name__', fn)}: {e}")
+            return
         try:
             rx = self.proto.decode(msg)
         except FrameRejected as e:
@@ -122,7 +135,11 @@ class DriveClient:
             elif rx.name == "TORQUE_CMD":
                 self.last_torque = rx.signals
         for fn in list(self._listeners):
-            fn(msg, rx)
+            try:
+                fn(msg, rx)
+            except Exception as e:  # noqa: BLE001 - one bad listener must not stop reception
+                self.listener_errors.append(f"{getattr(fn, '__name__', fn)}: {e}")
+                del self.listener_errors[:-10]
 
     def close(self) -> None:
         self._notifier.stop()

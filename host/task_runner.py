@@ -21,10 +21,15 @@ from pathlib import Path
 import can
 
 from .drive_client import DriveClient, DriveError
-from .parameters import all_params, by_id, format_value
+from .parameters import all_params, by_id, by_name, format_value
 from .protocol import Received
 
 SYNC_MODULUS = 60000
+# The console is a desktop program, not a real-time host: under load its set-points can come
+# late by tens of milliseconds (measured: a trace download beside a VM made the drive's
+# default 50-cycle limit trip SETPOINT_LOST). A run allows 0.25 s; the drive still holds the
+# last set-point meanwhile, and the measurement streams keep their own tight limits.
+HOST_SETPOINT_AGE_CYCLES = 250.0
 
 
 @dataclass
@@ -83,10 +88,13 @@ class TaskRunner:
                              + ("(`clear` the fault first)" if state in ("FAULT", "ESTOP")
                                 else "(`disarm` first)"))
         changes = []
-        for pid, want in task_parameters(self.path).items():
+        wanted = task_parameters(self.path)
+        age = by_name("setpoint_max_age")
+        wanted[age.id] = max(wanted[age.id], HOST_SETPOINT_AGE_CYCLES)
+        for pid, want in wanted.items():
             spec = by_id(pid)
             assert spec is not None
-            if spec.live and not gains and not spec.name.startswith("b0_"):
+            if spec.live and not gains and not spec.name.startswith("b0_") and spec is not age:
                 continue
             have = self.client.read(spec)
             if have != want:

@@ -86,7 +86,7 @@ typedef enum {
     HDC_PARAM_STORE_STATE = 61442
 } hdc_param_id;
 
-enum { HDC_PARAM_COUNT = 52, HDC_PARAM_TABLE_ID = 0xEBD8 };
+enum { HDC_PARAM_COUNT = 52, HDC_PARAM_TABLE_ID = 0x551C };
 
 /* Descriptor by position (0 .. HDC_PARAM_COUNT-1, sorted by id) or by id; NULL if none. */
 const hdc_param_info *hdc_param_info_at(unsigned index);
