@@ -110,7 +110,7 @@ class PlantNode:
         return None
 
     def run(self) -> None:
-        wall0 = time.monotonic()
+        wall0 = start = time.monotonic()
         k = 0
         while not self._stop.is_set():
             cycle = k % SYNC_MODULUS
@@ -137,7 +137,9 @@ class PlantNode:
             ahead = wall0 + k * self.tj / self.speed - time.monotonic()
             if ahead > 0:
                 time.sleep(ahead)
-            self.stats.wall_time_s = time.monotonic() - wall0
+            elif ahead < -0.02:
+                wall0 -= ahead   # behind: carry on from now, never race to catch up
+            self.stats.wall_time_s = time.monotonic() - start
 
     def _track_state(self, state: int) -> None:
         if state != self.stats.drive_state:

@@ -66,6 +66,22 @@ def _normals(surface: Surface, p: np.ndarray) -> np.ndarray:
     return out
 
 
+# A cycle's frames all come before the SYNC that closes it, well within one joint period.
+CYCLE_WINDOW_S = 0.4e-3
+
+
+def _held(t_src: np.ndarray, y_src: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The set-point the drive used at each task sample: the latest one sent before that
+    cycle closed (zero-order hold, as the drive holds it). Nearest-in-time would be wrong for
+    a host that sends the next set-point in mid period: it is as near the previous sample."""
+    if t_src.size == 0:
+        return np.full(t.shape, np.nan)
+    i = np.searchsorted(t_src, t + CYCLE_WINDOW_S, side="right") - 1
+    out = y_src[np.clip(i, 0, None)].astype(float)
+    out[i < 0] = np.nan
+    return out
+
+
 def _nearest(t_src: np.ndarray, y_src: np.ndarray, t: np.ndarray) -> np.ndarray:
     """y_src at the sample of t_src nearest to each t (NaN where t_src is empty)."""
     if len(t_src) == 0:
@@ -255,8 +271,8 @@ def summarize(log: RunLog, *, surface: Surface | None = None, arm: Arm = Arm(),
     sig = task_signals(log, surface=surface, arm=arm)
     t = sig.force_t
     f = sig.force
-    f_d = _nearest(sig.setpoint_t, sig.f_d, t)
-    v_d_raw = _nearest(sig.setpoint_t, sig.v_d, t)
+    f_d = _held(sig.setpoint_t, sig.f_d, t)
+    v_d_raw = _held(sig.setpoint_t, sig.v_d, t)
     v_d = v_d_raw if sig.has_surface else np.abs(v_d_raw)
     v = _nearest(sig.joint_t, sig.velocity, t)
     tq, tau1 = log.series("TORQUE_CMD", "tau1")
