@@ -28,11 +28,11 @@ import can
 
 from host.protocol import FrameRejected, Protocol, ProtocolError
 
+from .bench import RUNNING, SYNC_MODULUS
 from .contact_plant import ContactPlant
 from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
-SYNC_MODULUS = 60000
-RUNNING, IDLE = 2, 0
+IDLE = 0
 
 
 @dataclass

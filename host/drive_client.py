@@ -110,11 +110,7 @@ class DriveClient:
         if msg.arbitration_id in self._raw_only and not self.decode_all:
             # SYNC and the joint frames are 3 of every 4 frames at 1 kHz: decoded only when a
             # view needs them, so a loaded host keeps up with what it must answer
-            for fn in list(self._listeners):
-                try:
-                    fn(msg, None)
-                except Exception as e:  # noqa: BLE001
-                    self.listener_errors.append(f"{getattr(fn, '__name__', fn)}: {e}")
+            self._notify(msg, None)
             return
         try:
             rx = self.proto.decode(msg)
@@ -134,6 +130,9 @@ class DriveClient:
                 self._status_event.set()
             elif rx.name == "TORQUE_CMD":
                 self.last_torque = rx.signals
+        self._notify(msg, rx)
+
+    def _notify(self, msg: can.Message, rx: Received | FrameRejected | None) -> None:
         for fn in list(self._listeners):
             try:
                 fn(msg, rx)
@@ -158,8 +157,7 @@ class DriveClient:
                                                decode_choices=False)
         sent = Received(name, {k: v for k, v in decoded.items() if k not in ("crc", "counter")},
                         int(decoded["counter"]), E2EStatus.OK)
-        for fn in list(self._listeners):
-            fn(msg, sent)
+        self._notify(msg, sent)
 
     # ------------------------------------------------------------ state
     def state(self) -> str | None:

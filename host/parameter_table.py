@@ -61,7 +61,8 @@ class TraceSignal:
     description: str
 
 
-def _f32(x: float) -> float:
+def f32(x: float) -> float:
+    """x rounded to the float32 it travels as."""
     import struct
     return struct.unpack("<f", struct.pack("<f", x))[0]
 
@@ -111,7 +112,7 @@ def _param(entry: dict, where: str) -> ParamSpec:
     if not all(math.isfinite(v) for v in (lo, hi, default)) or not lo <= default <= hi:
         raise TableError(f"{where}: default {default} outside [{lo}, {hi}]")
     return ParamSpec(id=pid, name=name, field=field, type=typ, unit=str(entry.get("unit", "")),
-                     min=_f32(lo), max=_f32(hi), default=_f32(default), live=bool(entry["live"]),
+                     min=f32(lo), max=f32(hi), default=f32(default), live=bool(entry["live"]),
                      read_only=read_only, group=str(entry.get("group", "")),
                      description=str(entry.get("description", "")),
                      ctype=entry.get("ctype"), choices=choices)

@@ -4,9 +4,8 @@ before a value ever goes on the bus (the drive checks again)."""
 from __future__ import annotations
 
 import math
-import struct
 
-from .parameter_table import ParamSpec, load_parameters, table_id
+from .parameter_table import ParamSpec, f32, load_parameters, table_id
 
 __all__ = ["ParamSpec", "ParamValueError", "UnknownParameter", "by_name", "by_id", "names",
            "parse_value", "format_value", "range_text", "table_id", "all_params"]
@@ -51,9 +50,6 @@ def by_id(pid: int) -> ParamSpec | None:
     return None
 
 
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", x))[0]
-
 
 def range_text(p: ParamSpec) -> str:
     if p.type == "enum":
@@ -88,7 +84,7 @@ def parse_value(p: ParamSpec, text: str) -> float:
         raise ParamValueError(f"{p.name} takes a finite number in {range_text(p)}")
     if p.is_integer and v != int(v):
         raise ParamValueError(f"{p.name} is a whole number ({range_text(p)}), not {text!r}")
-    v = _f32(v)
+    v = f32(v)
     if not p.min <= v <= p.max:
         raise ParamValueError(f"{p.name} = {text} is out of range: {range_text(p)}")
     return v

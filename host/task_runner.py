@@ -20,11 +20,12 @@ from pathlib import Path
 
 import can
 
+from hil.bench import SYNC_MODULUS
+
 from .drive_client import DriveClient, DriveError
 from .parameters import all_params, by_id, by_name, format_value
 from .protocol import Received
 
-SYNC_MODULUS = 60000
 # The console is a desktop program, not a real-time host: under load its set-points can come
 # late by tens of milliseconds (measured: a trace download beside a VM made the drive's
 # default 50-cycle limit trip SETPOINT_LOST). A run allows 0.25 s; the drive still holds the

@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import math
-import struct
 
 import pytest
 
 from host.bus_log import decode_messages
 from host.drive_client import DriveError, ParamRefused
+from host.parameter_table import f32
 from host.parameters import all_params
 from host.run_summary import summarize
 from host.task_runner import TaskRunner
@@ -15,15 +15,11 @@ from host.task_runner import TaskRunner
 from .conftest import SCENARIO, Target
 
 
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", x))[0]
-
-
 def _inside(p) -> float:
     """A value inside the range that differs from the default, of the right type."""
     if p.type in ("bool", "enum"):
         return p.max if p.default != p.max else p.min
-    mid = _f32(p.min + 0.37 * (p.max - p.min))
+    mid = f32(p.min + 0.37 * (p.max - p.min))
     return float(math.floor(mid)) if p.is_integer else mid
 
 
@@ -38,7 +34,7 @@ def test_every_parameter_has_a_get_set_path_with_range_checks_on_both_ends(targe
     with pytest.raises(ParamRefused, match="out of range"):
         c.write(p, p.max + max(1.0, abs(p.max)))
     # ... and the drive refuses on its own (a host that skips the check)
-    rx = c._request("WRITE", p.id, _f32(p.max + max(1.0, abs(p.max))))
+    rx = c._request("WRITE", p.id, f32(p.max + max(1.0, abs(p.max))))
     assert rx.signals["status"] == 3, "OUT_OF_RANGE"
     if p.is_integer and p.type != "bool":
         rx = c._request("WRITE", p.id, p.min + 0.5)
