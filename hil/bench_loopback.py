@@ -6,11 +6,16 @@ cannot tell this from the firmware running as a separate process on SocketCAN.""
 from __future__ import annotations
 
 import threading
+import time
 from typing import Any
 
 import can
 
 import drivecore
+from host.protocol import load_database
+
+# the joint tick runs on SYNC; its time is reported as the Linux port does (DRIVE_STATUS)
+SYNC_ID = load_database().get_message_by_name("SYNC").frame_id
 
 
 class FirmwareError(RuntimeError):
@@ -21,9 +26,11 @@ class InProcessDrive:
     """The drive firmware on a python-can bus, one frame in -> hdc_drive_receive -> frames out."""
 
     def __init__(self, bus: can.BusABC, cfg: Any, fw: drivecore.Firmware | None = None,
-                 limits: Any = None, store: Any = None) -> None:
+                 limits: Any = None, store: Any = None, report_tick_time: bool = False) -> None:
         """`store`: an hdc_flash * to boot from (its parameter set replaces cfg) and to SAVE
-        into; None boots with cfg and refuses SAVE, like a drive without a store."""
+        into; None boots with cfg and refuses SAVE, like a drive without a store.
+        `report_tick_time`: put the wall time of each joint tick in DRIVE_STATUS, as a port
+        does (off by default: the bench's runs stay bit-identical from run to run)."""
         self.fw = fw or drivecore.load("f32")
         ffi, lib = self.fw.ffi, self.fw.lib
         self.bus = bus
@@ -36,6 +43,7 @@ class InProcessDrive:
             raise FirmwareError("hdc_drive_init refused the configuration: "
                                 + ffi.string(lib.hdc_status_name(st)).decode())
         self.store = store  # kept alive as long as the drive uses it
+        self.report_tick_time = report_tick_time
         lib.hdc_drive_boot(self.drive, ffi.NULL if store is None else store)
         self._rx = ffi.new("hdc_can_frame *")
         self._tx = ffi.new("hdc_can_frame *")
@@ -69,7 +77,11 @@ class InProcessDrive:
             rx.data[i] = data[i] if i < len(data) else 0
         out = []
         with self.lock:
+            t0 = time.perf_counter_ns()
             lib.hdc_drive_receive(self.drive, rx)
+            if self.report_tick_time and rx.id == SYNC_ID:   # with the cffi call: an upper bound
+                lib.hdc_drive_report_tick_time(self.drive, min(time.perf_counter_ns() - t0,
+                                                               0xFFFFFFFF))
             while lib.hdc_drive_pop_tx(self.drive, self._tx):
                 out.append(can.Message(arbitration_id=self._tx.id, is_extended_id=False,
                                        dlc=self._tx.dlc,

@@ -69,7 +69,8 @@ class LoopbackBench:
         from .bench_config import RunVariant, firmware_config
         # the drive's configuration without a store: the scenario's; with one: what it holds
         cfg = firmware_config(self.fw, self.scenario, RunVariant("console"))
-        self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store()).start()
+        self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store(),
+                                    report_tick_time=True).start()
         if self.with_plant:
             self.node = PlantNode(self.scenario, self._bus(), speed=self.speed).start()
         return self

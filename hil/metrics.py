@@ -23,8 +23,10 @@ def _sampled(rec: RunRecord) -> np.ndarray:
     return np.arange(0, len(rec.t), ratio)
 
 
-def _step_metrics(t: np.ndarray, y: np.ndarray, step: tuple[float, ...],
-                  ts: float) -> dict[str, Any]:
+def step_response(t: np.ndarray, y: np.ndarray, step: tuple[float, ...]) -> dict[str, Any]:
+    """Overshoot (% of the step) and settling (samples until y stays inside the band) of one
+    sampled step y0 -> y1 at t_step, judged until t_end; step = (t_step, t_end, y0, y1, band).
+    Settling is None when y leaves the band again before t_end."""
     t_step, t_end, y0, y1, band = step
     eps = 1e-9
     win = (t >= t_step - eps) & (t < t_end - eps)
@@ -41,16 +43,15 @@ def _step_metrics(t: np.ndarray, y: np.ndarray, step: tuple[float, ...],
 def run_metrics(rec: RunRecord) -> dict[str, Any]:
     idx = _sampled(rec)
     t = rec.t[idx]
-    ts = rec.task_period
     eps = 1e-9
     rms_win = (t >= RMS_WINDOW[0] - eps) & (t <= RMS_WINDOW[1] + eps)
 
     f_c, f_d = rec.force_normal[idx], rec.force_desired[idx]
     v, v_d = rec.velocity_tangential[idx], rec.velocity_desired[idx]
     force = {"rms_error_N": float(np.sqrt(np.mean((f_d - f_c)[rms_win] ** 2)))}
-    force.update(_step_metrics(t, f_c, FORCE_STEP, ts))
+    force.update(step_response(t, f_c, FORCE_STEP))
     velocity = {"rms_error_mps": float(np.sqrt(np.mean((v_d - v)[rms_win] ** 2)))}
-    velocity.update(_step_metrics(t, v, VELOCITY_STEP, ts))
+    velocity.update(step_response(t, v, VELOCITY_STEP))
 
     tau = rec.tau_cmd
     saturated = np.abs(tau) >= rec.torque_limit - 0.02  # one wire LSB (0.02 N m) below

@@ -10,7 +10,7 @@ value under "NON_FINITE") and its signals are not used. Times are seconds since 
 of the log (any frame, whatever its ID), taken from the frame timestamps as recorded.
 
 Drive-state names come from the DBC's value table of ``drive_state`` and fault-bit names from
-the control core's ``hdc_drive_fault`` enum (firmware/drive/drive.h), both read at run time.
+protocol/faults.toml (which the drive's ``hdc_drive_fault`` enum is generated from).
 
 Bus load is the worst-case bit count of host.bus_budget.worst_case_bits (classic frame,
 11-bit ID, worst-case stuffing, interframe space) summed over every data or remote frame in
@@ -20,7 +20,6 @@ error frames are not counted.
 """
 from __future__ import annotations
 
-import re
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -32,6 +31,7 @@ import numpy as np
 from cantools.database.can import Database
 
 from host.bus_budget import worst_case_bits
+from host.parameter_table import FAULTS_PATH, load_faults
 from host.protocol import FrameRejected, Protocol, ProtocolError, load_database
 
 DRIVE_NODE = "DRIVE"
@@ -39,7 +39,6 @@ STATE_SIGNAL = "drive_state"
 STATE_SOURCES = ("DRIVE_STATUS", "TORQUE_CMD")   # frames that carry the drive state
 STATUS_MESSAGE = "DRIVE_STATUS"
 NON_FINITE = "NON_FINITE"                         # reject key of a frame with a NaN/inf value
-FAULT_HEADER = Path(__file__).resolve().parents[1] / "firmware" / "drive" / "drive.h"
 
 __all__ = [
     "BusLogError", "LogFileNotFound", "UnsupportedLogFormat", "NoDriveFrames",
@@ -79,19 +78,15 @@ def state_name(value: int, names: Mapping[int, str]) -> str:
     return names.get(int(value), f"STATE_{int(value)}")
 
 
-_FAULT_RE = re.compile(r"\bHDC_FAULT_([A-Z0-9_]+)\s*=\s*(0[xX][0-9A-Fa-f]+|\d+)")
-
-
 @lru_cache(maxsize=None)
-def fault_bit_names(header: Path = FAULT_HEADER) -> dict[int, str]:
-    """Bit mask -> name of DRIVE_STATUS.fault_bits, from the core's hdc_drive_fault enum
-    (HDC_FAULT_MEAS_LOST = 0x0001 -> {1: "MEAS_LOST"}). Empty when the header is not there:
-    every bit then reads BIT<n>."""
+def fault_bit_names(path: Path = FAULTS_PATH) -> dict[int, str]:
+    """Bit mask -> name of DRIVE_STATUS.fault_bits, from protocol/faults.toml (the table the
+    drive's hdc_drive_fault enum is generated from): {0x0001: "MEAS_LOST", ...}. Empty when the
+    table is not there: every bit then reads BIT<n>."""
     try:
-        text = header.read_text()
+        return {f.mask: f.name for f in load_faults(path)}
     except OSError:
         return {}
-    return {int(value, 0): name for name, value in _FAULT_RE.findall(text)}
 
 
 def fault_names(bits: int, table: Mapping[int, str] | None = None) -> tuple[str, ...]:

@@ -118,11 +118,19 @@ class Console(cmd.Cmd):
                  + (f" (store #{seq})" if seq else ""))
         if int(st["fault_bits"]):
             self.say(f"  latched faults: {', '.join(self._faults(int(st['fault_bits'])))}")
+            self._explain_faults(int(st["fault_bits"]))
         return True
 
     def _faults(self, bits: int) -> list[str]:
         from .bus_log import fault_names
         return list(fault_names(bits)) or ["none"]
+
+    def _explain_faults(self, bits: int) -> None:
+        """What each latched fault means and what to check before `clear` (protocol/faults.toml)."""
+        from .parameter_table import load_faults
+        for fault in load_faults():
+            if bits & fault.mask:
+                self.say(f"  {fault.name}: {fault.meaning}; check {fault.check}")
 
     def _complete_names(self, text: str, choices: list[str]) -> list[str]:
         return [c for c in choices if c.startswith(text)]
@@ -132,6 +140,7 @@ class Console(cmd.Cmd):
         """status: the drive's state, latched faults, error counters and loop timing."""
         st = self.client.wait_status(1.5)
         self.say(f"state {self.client.state()}  faults {', '.join(self._faults(int(st['fault_bits'])))}")
+        self._explain_faults(int(st["fault_bits"]))
         self.say(f"drive E2E errors {int(st['e2e_errors'])}  deadline misses "
                  f"{int(st['deadline_misses'])}  joint tick {st['joint_tick_time']:.1f} us  "
                  f"host E2E rejects {self.client.host_e2e_rejects}")
@@ -145,8 +154,12 @@ class Console(cmd.Cmd):
 
     def do_arm(self, line: str) -> None:
         """arm: IDLE -> ARMED. The drive arms only with fresh joint and force measurements."""
-        self._command("ARM", ("ARMED",), "the drive arms only from IDLE with fresh measurement "
-                      "streams: is the plant (bench) sending? `status` shows the faults")
+        if self.client.state() in ("FAULT", "ESTOP"):
+            hint = "a latched fault or emergency stop: `status` says why, `clear` clears it"
+        else:
+            hint = ("the drive arms only from IDLE with fresh measurement streams: is the "
+                    "plant (bench) sending? `status` shows the faults")
+        self._command("ARM", ("ARMED",), hint)
 
     def do_disarm(self, line: str) -> None:
         """disarm: ARMED or RUNNING -> IDLE (zero torque)."""

@@ -1,5 +1,6 @@
-"""protocol/parameters.toml and protocol/trace.toml, read and checked once for every user: the
-C generator (protocol/generate_params.py), the console (host/parameters.py) and the tests.
+"""protocol/parameters.toml, trace.toml and faults.toml, read and checked once for every user:
+the C generator (protocol/generate_params.py), the console (host/parameters.py, the monitor) and
+the tests.
 
 A malformed table raises TableError naming the entry and the problem, so a bad edit fails at
 generation time, not on the drive."""
@@ -15,6 +16,8 @@ from pathlib import Path
 PROTOCOL_DIR = Path(__file__).resolve().parents[1] / "protocol"
 PARAMETERS_PATH = PROTOCOL_DIR / "parameters.toml"
 TRACE_PATH = PROTOCOL_DIR / "trace.toml"
+FAULTS_PATH = PROTOCOL_DIR / "faults.toml"
+FAULT_BITS = 16          # DRIVE_STATUS.fault_bits is a 16-bit word
 
 TYPES = ("f32", "u16", "u8", "bool", "enum")
 INTEGER_LIMITS = {"u16": (0, 65535), "u8": (0, 255)}
@@ -22,7 +25,7 @@ MAX_TRACE_SIGNALS = 64  # HDC_TRACE_MAX_SIGNALS in firmware/drive/trace.h
 
 
 class TableError(ValueError):
-    """protocol/parameters.toml or trace.toml is malformed."""
+    """protocol/parameters.toml, trace.toml or faults.toml is malformed."""
 
 
 @dataclass(frozen=True)
@@ -145,6 +148,42 @@ def load_trace_signals(path: Path = TRACE_PATH) -> tuple[TraceSignal, ...]:
     if len({s.name for s in signals}) != len(signals):
         raise TableError(f"{path.name}: a signal name is used twice")
     return signals
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    bit: int         # bit number in DRIVE_STATUS.fault_bits
+    name: str        # HDC_FAULT_<name> in C
+    meaning: str
+    check: str       # what a person should look at before clearing it
+
+    @property
+    def mask(self) -> int:
+        return 1 << self.bit
+
+
+@lru_cache(maxsize=None)
+def load_faults(path: Path = FAULTS_PATH) -> tuple[FaultSpec, ...]:
+    """Every fault bit, sorted by bit; raises TableError on a malformed table."""
+    with open(path, "rb") as f:
+        entries = tomllib.load(f).get("fault", [])
+    faults = []
+    for i, e in enumerate(entries):
+        where = f"{path.name} entry {i + 1}"
+        try:
+            fault = FaultSpec(int(e["bit"]), str(e["name"]), str(e["meaning"]), str(e["check"]))
+        except KeyError as missing:
+            raise TableError(f"{where}: {missing} is missing") from None
+        if not 0 <= fault.bit < FAULT_BITS:
+            raise TableError(f"{where}: bit {fault.bit} is outside 0..{FAULT_BITS - 1}")
+        if not fault.name.isidentifier() or fault.name != fault.name.upper():
+            raise TableError(f"{where}: name {fault.name!r} must be an UPPER_CASE identifier")
+        faults.append(fault)
+    for attr in ("bit", "name"):
+        values = [getattr(f, attr) for f in faults]
+        if len(set(values)) != len(values):
+            raise TableError(f"{path.name}: a fault {attr} is used twice")
+    return tuple(sorted(faults, key=lambda f: f.bit))
 
 
 def table_id(params: tuple[ParamSpec, ...] | None = None) -> int:

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.metrics import _step_metrics  # the bench's overshoot / settling rule, reused
+from hil.metrics import step_response  # the bench's overshoot / settling rule, reused
 from hil.surface import Surface
 from host.bus_log import RunLog
 
@@ -250,7 +250,7 @@ def _half_lsb(signal: str) -> float:
 def _step(t: np.ndarray, y: np.ndarray, t0: float, t1: float, y0: float, y1: float,
           band_fraction: float, band: float | None) -> tuple[float | None, int | None]:
     b = band if band is not None else band_fraction * abs(y1 - y0)
-    m = _step_metrics(t, y, (t0, t1, y0, y1, b), 0.0)
+    m = step_response(t, y, (t0, t1, y0, y1, b))
     settle = m["settle_samples"]
     return m["step_overshoot_pct"], (int(settle) if settle is not None else None)
 

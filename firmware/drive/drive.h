@@ -30,6 +30,7 @@
 #include "e2e_p02.h"
 #include "flash.h"
 #include "hdc/controller.h"
+#include "hdc_faults.h"
 #include "hdc_trace_signals.h"
 #include "param_service.h"
 #include "trace.h"
@@ -43,16 +44,6 @@ typedef enum {
     HDC_DRIVE_BOOT = 5
 } hdc_drive_state;
 
-/* fault_bits of DRIVE_STATUS */
-typedef enum {
-    HDC_FAULT_MEAS_LOST = 0x0001,     /* joint measurements missing beyond meas_hold_max */
-    HDC_FAULT_FORCE_LOST = 0x0002,    /* no usable FORCE_MEAS for force_max_age cycles */
-    HDC_FAULT_SETPOINT_LOST = 0x0004, /* no usable TASK_SETPOINT for setpoint_max_age cycles */
-    HDC_FAULT_SYNC_LOST = 0x0008,     /* the port saw no SYNC for sync_timeout_cycles */
-    HDC_FAULT_CONTROLLER = 0x0010,    /* the core refused its configuration or an input */
-    HDC_FAULT_ESTOP = 0x0020,         /* EMERGENCY_STOP received */
-    HDC_FAULT_OUTPUT = 0x0040         /* the core's torque was not finite */
-} hdc_drive_fault;
 
 typedef struct {
     uint32_t id;

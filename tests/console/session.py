@@ -35,6 +35,18 @@ def parameters_and_refusals(c: TmuxConsole) -> None:
     c.command("set law sideways", r"error: law takes deadbeat \| continuous")
 
 
+def state_machine(c: TmuxConsole) -> None:
+    """Arm and disarm; an emergency stop latches, is explained, and clears back to IDLE."""
+    c.command("arm", r"drive ARMED", 15)
+    c.command("disarm", r"drive IDLE", 15)
+    c.command("estop", r"emergency stop sent; drive ESTOP", 15)
+    out = c.command("status", r"ESTOP: EMERGENCY_STOP received; check .*\n", 15)
+    assert re.search(r"state ESTOP\s+faults ESTOP", out), out
+    c.command("arm", r"error: .*ARMED.*`clear` clears it", 15)   # ESTOP is latched
+    c.command("clear", r"drive IDLE", 15)
+    c.command("status", r"state IDLE\s+faults none", 15)
+
+
 def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
     """A slow task in the background; a locked parameter refused, a live one taken; the live
     monitor updating; a trace of a force step; a recorded log plotted."""
@@ -117,6 +129,7 @@ def save_and_quit(c: TmuxConsole) -> int:
 def full_session(c: TmuxConsole, out_dir: Path,
                  restart: Callable[[], TmuxConsole] | None = None) -> None:
     parameters_and_refusals(c)
+    state_machine(c)
     tune_while_running(c, out_dir)
     paper_task_and_compare(c, out_dir)
     c.command("set rho1 77", r"rho1 = 77 N m")

@@ -147,16 +147,26 @@ def test_state_names_come_from_the_dbc():
     assert drive_state_names(db) == {int(k): str(v) for k, v in signal.choices.items()}
 
 
-def test_fault_names_from_a_header(tmp_path):
-    header = tmp_path / "drive.h"
-    header.write_text("typedef enum {\n HDC_FAULT_ALPHA = 0x0001, /* a */\n"
-                      " HDC_FAULT_BETA_2 = 0x0004\n} hdc_drive_fault;\n")
-    table = fault_bit_names(header)
+def test_fault_names_from_the_fault_table(tmp_path):
+    table_file = tmp_path / "faults.toml"
+    table_file.write_text('[[fault]]\nbit = 0\nname = "ALPHA"\nmeaning = "a"\ncheck = "x"\n'
+                          '[[fault]]\nbit = 2\nname = "BETA_2"\nmeaning = "b"\ncheck = "y"\n')
+    table = fault_bit_names(table_file)
     assert table == {1: "ALPHA", 4: "BETA_2"}
     assert fault_names(0b111, table) == ("ALPHA", "BIT1", "BETA_2")
     assert fault_names(0, table) == ()
-    assert fault_bit_names(tmp_path / "missing.h") == {}
-    assert fault_bit_names()   # the real header is found and parsed
+    assert fault_bit_names(tmp_path / "missing.toml") == {}
+
+
+def test_the_real_fault_table_names_what_the_drive_sets():
+    """Every HDC_FAULT_ the drive sources use is named by the table, with the same mask."""
+    import re
+    repo = Path(__file__).resolve().parents[2]
+    used = set()
+    for src in (repo / "firmware").rglob("*.c"):
+        used |= set(re.findall(r"\bHDC_FAULT_([A-Z0-9_]+)\b", src.read_text()))
+    names = set(fault_bit_names().values())
+    assert used and used <= names, f"faults set by the firmware but not in faults.toml: {used - names}"
 
 
 def test_the_bench_log(bench_run):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hil.arm_dynamics import ArmParams, forward_kinematics, jacobian
-from hil.metrics import _step_metrics
+from hil.metrics import step_response
 from hil.surface import LineSurface
 from host.bus_log import decode_messages, drive_state_names, read_bus_log
 from host.run_summary import (Arm, compare, compare_rows, format_table, render_summary,
@@ -71,7 +71,7 @@ def test_the_step_figures_are_hil_metrics_own(summary, synthetic):
     log = decode_messages(synthetic.messages)
     sig = task_signals(log, surface=SURFACE)
     t0 = t_rel(200, "FORCE_MEAS")
-    m = _step_metrics(sig.force_t, sig.force, (t0, t_rel(400, "FORCE_MEAS"), 10.0, 20.0, 2.0), 0)
+    m = step_response(sig.force_t, sig.force, (t0, t_rel(400, "FORCE_MEAS"), 10.0, 20.0, 2.0))
     s = summarize(log, surface=SURFACE, force_band_N=2.0).segments[1]
     assert s.force_overshoot_pct == pytest.approx(m["step_overshoot_pct"])
     assert s.force_settle_samples == m["settle_samples"] == 3     # 21.5 is inside 2 N

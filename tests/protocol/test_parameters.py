@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 import drivecore
-from host.parameter_table import load_parameters, table_id
+from host.parameter_table import TableError, load_faults, load_parameters, table_id
 from protocol.generate_params import DEFAULT_OUT, sources
 
 
@@ -58,3 +60,19 @@ def test_stored_form_round_trips_and_refuses_a_bad_set() -> None:
     why = ffi.new("hdc_status *")
     assert lib.hdc_params_write(cfg, limits, lib.HDC_PARAM_JOINT_RATIO, 64.0, why) == 8
     assert why[0] == lib.HDC_E_JOINT_RATIO and cfg.joint_ratio == 10
+
+
+def test_fault_table_is_the_drives_enum_and_refuses_a_bad_edit(tmp_path) -> None:
+    lib = drivecore.load("f32").lib
+    for fault in load_faults():
+        assert getattr(lib, f"HDC_FAULT_{fault.name}") == fault.mask
+        assert fault.meaning and fault.check, f"{fault.name} needs a meaning and a check"
+    entry = '[[fault]]\nbit = {bit}\nname = "{name}"\nmeaning = "m"\ncheck = "c"\n'
+    bad = {"twice.toml": entry.format(bit=1, name="A") + entry.format(bit=1, name="B"),
+           "wide.toml": entry.format(bit=16, name="A"),
+           "lower.toml": entry.format(bit=0, name="lost"),
+           "short.toml": '[[fault]]\nbit = 0\nname = "A"\n'}
+    for file, text in bad.items():
+        (tmp_path / file).write_text(text)
+        with pytest.raises(TableError):
+            load_faults(tmp_path / file)

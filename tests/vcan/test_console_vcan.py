@@ -46,7 +46,8 @@ def _drive(channel: str, store: Path, log: Path) -> Process:
 def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: Path) -> None:
     why = console_env_ok()
     if why:
-        pytest.skip(why)
+        # where vcan exists this is the acceptance test: missing tools fail it, loudly
+        pytest.fail(f"the vcan console session cannot run: {why}")
     store = tmp_path / "drive_store.bin"
     procs = {"drive": _drive(channel, store, tmp_path / "drive.log")}
     procs["plant"] = Process([sys.executable, "-m", "hil.bench_node", "--interface", "socketcan",
