@@ -674,7 +674,7 @@ struct hdc_can_drive_status_t {
     uint8_t drive_state;
 
     /**
-     * Latched fault flags; bit meanings are defined by the control core.
+     * Latched fault flags; the bits are listed in protocol/faults.toml.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
