@@ -178,7 +178,7 @@ def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int |
         "stop_reason": result.record.stop_reason,
         "final_drive_state": drive["final_state"],
     }
-    if len(result.record.t) > 0:
+    if result.record.stop_reason == "completed":   # a cut-short run has no step to judge
         figures["metrics"] = run_metrics(result.record)
     (out / "timing.json").write_text(json.dumps(figures, indent=2) + "\n")
     return figures
