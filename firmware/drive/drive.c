@@ -6,8 +6,8 @@
 #include "param_store.h"
 
 #define ALL_JOINTS 0x03U
-#define TORQUE_WIRE_LIMIT HDC_R(655.0) /* the TORQUE_CMD signal's range, N m */
-#define PARAM_NO_STORE (-1.0f)         /* PARAM_RESPONSE.value of a SAVE without a store */
+#define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
+#define PARAM_NO_STORE (-1.0f) /* PARAM_RESPONSE.value of a SAVE without a store */
 
 static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata */
 

@@ -71,7 +71,6 @@ typedef enum {
  * up to HDC_TRACE_READ_MAX TRACE_DATA and a TRACE_STATUS; the port drains it after each. */
 enum {
     HDC_DRIVE_TX_QUEUE = 16,
-    HDC_SYNC_CYCLE_MODULUS = 60000,
     HDC_DRIVE_HEARTBEAT_PERIODS = 100,
     HDC_TRACE_READ_MAX = 8
 };

@@ -1,5 +1,6 @@
-/* The drive's supervision limits: how long each stream may be missing before a fault. Its own
- * header because the generated parameter table (hdc_params.h) writes these fields too. */
+/* The drive's supervision limits: how long each stream may be missing before a fault, and the
+ * wire's limits on parameters. Its own header because the generated parameter table
+ * (hdc_params.h) and the parameter service use them too. */
 #ifndef HDC_DRIVE_LIMITS_H
 #define HDC_DRIVE_LIMITS_H
 
@@ -11,5 +12,10 @@ typedef struct {
     uint16_t setpoint_max_age;    /* cycles since the last usable set-point, while running */
     uint16_t sync_timeout_cycles; /* joint periods without SYNC before SYNC_LOST (port-timed) */
 } hdc_drive_limits;
+
+/* What the wire allows (protocol/hdc.dbc; tests/protocol/test_dbc.py checks both): SYNC.cycle
+ * wraps at HDC_SYNC_CYCLE_MODULUS, so joint_ratio must divide it to keep task cycles aligned;
+ * TORQUE_CMD.tau1/tau2 carry +-655.34 N m, so no torque saturation may exceed 655 N m. */
+enum { HDC_SYNC_CYCLE_MODULUS = 60000, HDC_TORQUE_WIRE_LIMIT_NM = 655 };
 
 #endif

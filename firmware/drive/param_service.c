@@ -1,7 +1,6 @@
 #include "param_service.h"
 
-#define SYNC_CYCLE_MODULUS 60000U            /* HDC_SYNC_CYCLE_MODULUS of drive.h */
-#define TORQUE_WIRE_LIMIT HDC_R(655.0)       /* the TORQUE_CMD signal's range, N m */
+#define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 
 hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value)
 {
@@ -33,7 +32,7 @@ hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *li
     if (hdc_arm_joint_count(&cfg->arm) != 2U) {
         return HDC_E_ARM; /* the frame set carries two joints */
     }
-    if ((SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
+    if (((uint32_t)HDC_SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
         return HDC_E_JOINT_RATIO; /* task cycles must stay aligned across the SYNC wrap */
     }
     for (i = 0U; i < 2U; ++i) {

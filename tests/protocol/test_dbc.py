@@ -89,3 +89,16 @@ def test_scales_and_units(db) -> None:
     assert (sig("TASK_SETPOINT", "f_d").scale, sig("TASK_SETPOINT", "v_d").scale) == (0.01, 1e-4)
     assert sig("DRIVE_STATUS", "joint_tick_time").scale == 0.1
     assert sig("PARAM_REQUEST", "value").is_float and sig("PARAM_RESPONSE", "value").is_float
+
+
+def test_the_drives_wire_limits_are_the_dbcs(db) -> None:
+    """drive_limits.h restates two facts of the DBC that bound parameters: the SYNC.cycle wrap
+    (joint_ratio must divide it) and the TORQUE_CMD range (no tau_max may exceed it)."""
+    import drivecore
+    lib = drivecore.load("f32").lib
+    cycle = db.get_message_by_name("SYNC").get_signal_by_name("cycle")
+    assert lib.HDC_SYNC_CYCLE_MODULUS == cycle.maximum + 1
+    for name in ("tau1", "tau2"):
+        tau = db.get_message_by_name("TORQUE_CMD").get_signal_by_name(name)
+        assert lib.HDC_TORQUE_WIRE_LIMIT_NM <= min(-tau.minimum, tau.maximum)
+        assert lib.HDC_TORQUE_WIRE_LIMIT_NM + 1 > min(-tau.minimum, tau.maximum)
