@@ -174,6 +174,8 @@ def load_faults(path: Path = FAULTS_PATH) -> tuple[FaultSpec, ...]:
             fault = FaultSpec(int(e["bit"]), str(e["name"]), str(e["meaning"]), str(e["check"]))
         except KeyError as missing:
             raise TableError(f"{where}: {missing} is missing") from None
+        except (TypeError, ValueError):
+            raise TableError(f"{where}: bit must be a whole number, got {e['bit']!r}") from None
         if not 0 <= fault.bit < FAULT_BITS:
             raise TableError(f"{where}: bit {fault.bit} is outside 0..{FAULT_BITS - 1}")
         if not fault.name.isidentifier() or fault.name != fault.name.upper():

@@ -71,7 +71,8 @@ def test_fault_table_is_the_drives_enum_and_refuses_a_bad_edit(tmp_path) -> None
     bad = {"twice.toml": entry.format(bit=1, name="A") + entry.format(bit=1, name="B"),
            "wide.toml": entry.format(bit=16, name="A"),
            "lower.toml": entry.format(bit=0, name="lost"),
-           "short.toml": '[[fault]]\nbit = 0\nname = "A"\n'}
+           "short.toml": '[[fault]]\nbit = 0\nname = "A"\n',
+           "word.toml": entry.format(bit='"low"', name="A")}
     for file, text in bad.items():
         (tmp_path / file).write_text(text)
         with pytest.raises(TableError):
