@@ -142,7 +142,7 @@ class Console(cmd.Cmd):
         self.say(f"state {self.client.state()}  faults {', '.join(self._faults(int(st['fault_bits'])))}")
         self._explain_faults(int(st["fault_bits"]))
         self.say(f"drive E2E errors {int(st['e2e_errors'])}  deadline misses "
-                 f"{int(st['deadline_misses'])}  joint tick {st['joint_tick_time']:.1f} us  "
+                 f"{int(st['deadline_misses'])}  longest joint tick {st['joint_tick_time']:.1f} us  "
                  f"host E2E rejects {self.client.host_e2e_rejects}")
 
     def _command(self, name: str, wanted: tuple[str, ...], hint: str) -> None:

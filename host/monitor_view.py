@@ -103,7 +103,7 @@ def render_monitor(tel: Telemetry, width: int = MONITOR_WIDTH) -> list[str]:
         f" err {err(tel.velocity, tel.velocity_desired, '+9.4f', 9)} m/s",
         f"torque tau1 {_num(tel.tau1, '+9.2f', 9)} Nm   tau2 {_num(tel.tau2, '+9.2f', 9)} Nm",
         f"E2E    drive {e2e_drive:>5}   host {tel.host_e2e_errors:>5}   deadline misses {misses:>5}",
-        f"tick   {_num(tel.joint_tick_time_us, '7.1f', 7)} us   bus {tel.frames_per_s:7.0f} frames/s   {age}",
+        f"tick max{_num(tel.joint_tick_time_us, '7.1f', 7)} us  bus {tel.frames_per_s:7.0f} frames/s   {age}",
         f"force history ({len(hist)} samples at the task rate): {span}",
         f"F    [{sparkline(hist, spark_w)}]",
     ]

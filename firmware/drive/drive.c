@@ -194,6 +194,7 @@ static void send_status(hdc_drive *drive)
     msg.e2e_errors = sat8(drive->e2e_errors);
     msg.deadline_misses = sat8(drive->deadline_misses);
     msg.joint_tick_time = drive->joint_tick_time;
+    drive->joint_tick_time = 0U; /* a new window: the next status reports its own worst tick */
     protect_and_queue(drive, HDC_CAN_ID_DRIVE_STATUS, &drive->tx_status, data,
                       hdc_can_drive_status_pack(data, &msg, sizeof data));
 }
@@ -832,6 +833,9 @@ void hdc_drive_report_tick_time(hdc_drive *drive, uint32_t ns)
 {
     if (drive != 0) {
         const uint32_t units = ns / 100U;
-        drive->joint_tick_time = units > 0xFFFFU ? (uint16_t)0xFFFFU : (uint16_t)units;
+        const uint16_t t = units > 0xFFFFU ? (uint16_t)0xFFFFU : (uint16_t)units;
+        if (t > drive->joint_tick_time) { /* the worst case is what a deadline cares about */
+            drive->joint_tick_time = t;
+        }
     }
 }

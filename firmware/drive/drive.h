@@ -117,7 +117,7 @@ typedef struct {
     uint32_t value_rejects;
     uint32_t deadline_misses;
     uint32_t cycles;
-    uint16_t joint_tick_time;  /* 0.1 us units, reported by the port; 0 = not measured */
+    uint16_t joint_tick_time;  /* longest since the last DRIVE_STATUS, 0.1 us; 0 = none */
     hdc_command last_cmd;
 
     hdc_can_frame txq[HDC_DRIVE_TX_QUEUE];
@@ -159,7 +159,8 @@ void hdc_drive_shutdown(hdc_drive *drive);
 /* Next frame to transmit; false when the queue is empty. */
 bool hdc_drive_pop_tx(hdc_drive *drive, hdc_can_frame *frame);
 
-/* Execution time of the last joint tick, ns (reported in DRIVE_STATUS). */
+/* Execution time of a joint tick, ns, measured by the port: DRIVE_STATUS carries the longest
+ * reported since the previous DRIVE_STATUS (saturating at 6553.5 us). */
 void hdc_drive_report_tick_time(hdc_drive *drive, uint32_t ns);
 
 #endif

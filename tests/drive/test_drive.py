@@ -127,3 +127,26 @@ def test_unknown_and_oversized_frames_are_ignored(harness):
     assert harness.drive.handle(can.Message(arbitration_id=0x7FF, data=b"\x00" * 8,
                                             is_extended_id=False)) == []
     assert harness.state == harness.lib.HDC_DRIVE_IDLE
+
+
+def test_status_reports_the_longest_joint_tick_since_the_previous_status(harness):
+    """DRIVE_STATUS.joint_tick_time is the worst tick of its window (what a deadline cares
+    about), not whichever tick came last; each status opens a new window."""
+    def statuses(replies):
+        return [r for r in replies if r.name == "DRIVE_STATUS"]
+
+    ratio = int(harness.drive.drive.cfg.joint_ratio)
+    windows = []
+    for window_ns in ([3_000, 41_500, 7_000], [2_000, 1_000], [800_000_000]):
+        seen = []
+        while not seen:            # report this window's ticks, then run to the next status
+            for ns in window_ns:
+                harness.lib.hdc_drive_report_tick_time(harness.drive.drive, ns)
+            for _ in range(ratio):
+                seen += statuses(harness.cycle_frames())
+                if seen:
+                    break
+        windows.append(seen[0].signals["joint_tick_time"])
+    assert windows[0] == pytest.approx(41.5)      # the longest of 3.0, 41.5, 7.0 us
+    assert windows[1] == pytest.approx(2.0)       # not the 41.5 of the window before
+    assert windows[2] == pytest.approx(6553.5)    # 800 ms saturates the 16-bit field

@@ -701,7 +701,7 @@ struct hdc_can_drive_status_t {
     uint8_t deadline_misses;
 
     /**
-     * Execution time of the last joint tick [us], resolution 0.1 us.
+     * Longest joint tick since the previous DRIVE_STATUS [us], resolution 0.1 us; 0 = not measured.
      *
      * Range: 0..65535 (0..6553.5 us)
      * Scale: 0.1
