@@ -146,8 +146,9 @@ def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int |
     cfg_path = write_config_file(fw, firmware_config(fw, scenario, VARIANTS[0]),
                                  out / "drive.cfg")
     stats = out / "drive_stats.json"
-    # a VM's timer jitter (10-20 ms at p99) would fault a drive holding 3 cycles; bridge more
-    extra = ["--deadline-us", str(deadline_us), "--meas-hold-max", "50"]
+    # a VM's timer jitter (10-20 ms at p99) would fault a drive holding 3 cycles: bridge the
+    # most the parameter table allows (10)
+    extra = ["--deadline-us", str(deadline_us), "--meas-hold-max", "10"]
     with can.Bus(interface="socketcan", channel=channel) as bus, \
             DriveProcess(channel, cfg_path, mode="master", extra=extra, stats=stats):
         try:

@@ -13,6 +13,7 @@ static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata
 
 static uint32_t sat_inc32(uint32_t v) { return v == 0xFFFFFFFFUL ? v : v + 1U; }
 static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v + 1U); }
+static uint32_t sat_add32(uint32_t a, uint32_t b) { return a > 0xFFFFFFFFUL - b ? 0xFFFFFFFFUL : a + b; }
 static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
 
 void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits)
@@ -92,8 +93,8 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
     uint32_t length = 0U;
     uint32_t sequence = 0U;
     hdc_store_status st;
-    if (drive == 0 || drive->state != HDC_DRIVE_BOOT) {
-        return;
+    if (drive == 0 || (drive->state != HDC_DRIVE_BOOT && drive->state != HDC_DRIVE_ESTOP)) {
+        return; /* booted already */
     }
     drive->store = store;
     if (store != 0) {
@@ -115,7 +116,9 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
         drive->cfg = cfg;
         drive->limits = limits;
     }
-    drive->state = HDC_DRIVE_IDLE;
+    if (drive->state == HDC_DRIVE_BOOT) {
+        drive->state = HDC_DRIVE_IDLE;
+    } /* an emergency stop heard while booting stays latched, on the loaded parameters */
 }
 
 static void enter_fault(hdc_drive *drive, uint16_t bits)
@@ -360,6 +363,26 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
     }
 }
 
+/* SYNCs that never came are joint periods that passed all the same. The controller counts its
+ * own joint ticks (its task tick is every joint_ratio-th), so a running controller holds its
+ * output through each lost period: it stays on the bus's cycle grid, task ticks included.
+ * More lost periods than meas_hold_max is a lost cycle master: fault to zero torque. */
+static void bridge_lost_syncs(hdc_drive *drive, uint32_t lost)
+{
+    hdc_command held;
+    uint32_t i;
+    if (drive->state != HDC_DRIVE_RUNNING) {
+        return;
+    }
+    if (lost > (uint32_t)drive->limits.meas_hold_max) {
+        enter_fault(drive, (uint16_t)HDC_FAULT_SYNC_LOST);
+        return;
+    }
+    for (i = 0U; i < lost; ++i) { /* bounded: meas_hold_max <= 10 (parameters.toml) */
+        (void)hdc_controller_hold(&drive->ctl, &held);
+    }
+}
+
 static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_sync_t msg;
@@ -374,8 +397,13 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
     if (drive->cycle_known) {
         const uint32_t gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
                               - (uint32_t)drive->cycle) % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
-        if (gap != 1U) {
-            drive->deadline_misses += gap == 0U ? 1U : gap - 1U; /* SYNCs that never came */
+        if (gap == 0U) {
+            reject_value(drive); /* the same cycle again: no new period, no joint tick */
+            return;
+        }
+        if (gap > 1U) {
+            drive->deadline_misses = sat_add32(drive->deadline_misses, gap - 1U);
+            bridge_lost_syncs(drive, gap - 1U);
         }
     }
     drive->cycle = msg.cycle;
@@ -568,7 +596,16 @@ static void param_save(hdc_drive *drive)
         send_param_response(drive, HDC_PARAM_E_STORAGE, 0U, (float)st);
         return;
     }
-    drive->store_sequence = drive->store_sequence + 1U == 0U ? 1U : drive->store_sequence + 1U;
+    {
+        /* report the sequence the medium now holds (the store numbers its copies itself) */
+        uint32_t sequence = 0U;
+        st = hdc_store_load(drive->store, payload, (uint32_t)sizeof payload, &length, &sequence);
+        if (st != HDC_STORE_OK) {
+            send_param_response(drive, HDC_PARAM_E_STORAGE, 0U, (float)st);
+            return;
+        }
+        drive->store_sequence = sequence;
+    }
     drive->store_origin = HDC_STORE_ORIGIN_SAVED;
     send_param_response(drive, HDC_PARAM_OK, 0U, (float)drive->store_sequence);
 }
@@ -696,9 +733,11 @@ static void on_trace_read(hdc_drive *drive, const hdc_can_frame *frame)
         for (i = 0U; i < count; ++i) {
             const uint32_t index = (uint32_t)msg.start + i;
             float v = 0.0f;
-            if (index > 0xFFFFU
-                || hdc_trace_read(&drive->trace, (uint16_t)index, &v) != HDC_TRACE_OK) {
-                send_trace_status(drive, HDC_TRACE_E_NO_DATA);
+            const hdc_trace_result r = index > 0xFFFFU
+                                           ? HDC_TRACE_E_NO_DATA
+                                           : hdc_trace_read(&drive->trace, (uint16_t)index, &v);
+            if (r != HDC_TRACE_OK) {
+                send_trace_status(drive, r); /* BUSY while capturing, NO_DATA past the end */
                 return;
             }
             send_trace_data(drive, (uint16_t)index, v);

@@ -10,13 +10,21 @@ hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value)
     if (!(value == value) || value > 3.4e38f || value < -3.4e38f) {
         return HDC_PARAM_E_VALUE; /* NaN or infinite */
     }
+    if (value < info->min || value > info->max) {
+        return HDC_PARAM_E_RANGE; /* first: in range, the integer conversion below is defined */
+    }
     if (info->type != (uint8_t)HDC_PARAM_TYPE_F32 && value != (float)(int32_t)value) {
         return HDC_PARAM_E_VALUE; /* integers, bools and enums travel as whole floats */
     }
-    if (value < info->min || value > info->max) {
-        return HDC_PARAM_E_RANGE;
-    }
     return HDC_PARAM_OK;
+}
+
+/* A supervision limit inside its table range: a port's limits obey the same table as a write
+ * over the bus (the drive's bridging loops are bounded by these maxima). */
+static bool limit_in_table(uint16_t id, uint16_t value)
+{
+    const hdc_param_info *info = hdc_param_find(id);
+    return info != 0 && (float)value >= info->min && (float)value <= info->max;
 }
 
 hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *limits)
@@ -28,6 +36,12 @@ hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *li
     }
     if (limits == 0) {
         return HDC_E_NULL;
+    }
+    if (!limit_in_table((uint16_t)HDC_PARAM_MEAS_HOLD_MAX, limits->meas_hold_max)
+        || !limit_in_table((uint16_t)HDC_PARAM_FORCE_MAX_AGE, limits->force_max_age)
+        || !limit_in_table((uint16_t)HDC_PARAM_SETPOINT_MAX_AGE, limits->setpoint_max_age)
+        || !limit_in_table((uint16_t)HDC_PARAM_SYNC_TIMEOUT_CYCLES, limits->sync_timeout_cycles)) {
+        return HDC_E_SUPERVISION;
     }
     if (hdc_arm_joint_count(&cfg->arm) != 2U) {
         return HDC_E_ARM; /* the frame set carries two joints */
@@ -154,8 +168,8 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
         return HDC_PARAM_E_VALUE;
     }
     count = get_u16(&buf[2]);
-    if ((uint32_t)count * 6U + 4U > len) {
-        return HDC_PARAM_E_VALUE; /* the header promises more than the payload holds */
+    if ((uint32_t)count * 6U + 4U != len) {
+        return HDC_PARAM_E_VALUE; /* the header and the payload disagree: not a set we wrote */
     }
     next = *cfg;
     next_limits = *limits;

@@ -291,7 +291,12 @@ hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd)
     cmd->saturated = 0U;
     hdc_controller_apply_due_output(ctl);
     for (i = 0U; i < ctl->n_joints; ++i) {
-        cmd->tau[i] = ctl->tau[i];
+        /* the held torque obeys today's tau_max: a live retune may have lowered it */
+        const real_t lim = ctl->cfg.sliding.tau_max[i];
+        cmd->tau[i] = hdc_clamp(ctl->tau[i], -lim, lim);
+        if (cmd->tau[i] != ctl->tau[i]) {
+            cmd->saturated |= 1UL << i;
+        }
         ctl->qd_desired[i] += ctl->qdd_desired[i] * ctl->t_joint;
     }
     if (ctl->pending && ctl->pending_ticks > 0U) {

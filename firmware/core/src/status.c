@@ -24,6 +24,7 @@ const char *hdc_status_name(hdc_status status)
     case HDC_E_LAW: return "unknown task law";
     case HDC_E_INTEGRAL_LIMIT: return "integral limit must be >= 0";
     case HDC_E_RETUNE: return "only gains may change while the controller runs (rates, task, model and geometry are locked)";
+    case HDC_E_SUPERVISION: return "a supervision limit (meas_hold_max, force_max_age, setpoint_max_age, sync_timeout_cycles) is outside its table range";
     default: return "unknown status";
     }
 }

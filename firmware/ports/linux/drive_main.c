@@ -315,9 +315,13 @@ static int parse(int argc, char **argv, options *o)
         } else if (strcmp(a, "--cycles") == 0) {
             o->cycles = strtol(v, NULL, 10);
         } else if (strcmp(a, "--meas-hold-max") == 0) {
+            const hdc_param_info *range = hdc_param_find((uint16_t)HDC_PARAM_MEAS_HOLD_MAX);
             o->meas_hold_max = strtol(v, NULL, 10);
-            if (o->meas_hold_max < 0 || o->meas_hold_max > 1000) {
-                fprintf(stderr, "hdc-drive: --meas-hold-max must be in [0, 1000] cycles\n");
+            if (range == NULL || (double)o->meas_hold_max < (double)range->min
+                || (double)o->meas_hold_max > (double)range->max) { /* the table's range */
+                fprintf(stderr, "hdc-drive: --meas-hold-max must be in [%.0f, %.0f] cycles\n",
+                        range != NULL ? (double)range->min : 0.0,
+                        range != NULL ? (double)range->max : 0.0);
                 return -1;
             }
         } else {

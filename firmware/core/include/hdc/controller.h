@@ -106,7 +106,8 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
 
 /* A joint tick without a usable measurement (lost or rejected frame): time advances exactly
  * as in step() (delay line, q-dot_d(t), task-tick schedule; a task tick that falls here is
- * skipped), the last torque is repeated in cmd. The caller bounds how many may follow. */
+ * skipped), the last torque is repeated in cmd, clamped to the current tau_max (a live
+ * retune may have lowered it). The caller bounds how many may follow. */
 hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd);
 
 /* The parts of a step, public so benchmarks can time each; step() is their composition:

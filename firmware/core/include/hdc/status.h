@@ -23,7 +23,8 @@ typedef enum {
     HDC_E_SINGULARITY = 17,    /* singularity-damping parameters invalid */
     HDC_E_LAW = 18,            /* unknown task-law choice */
     HDC_E_INTEGRAL_LIMIT = 19, /* integral clamp < 0 */
-    HDC_E_RETUNE = 20          /* a running controller may not change rates, structure or model */
+    HDC_E_RETUNE = 20,         /* a running controller may not change rates, structure or model */
+    HDC_E_SUPERVISION = 21     /* a drive supervision limit outside its parameter-table range */
 } hdc_status;
 
 /* A short English name of the code, for logs and the console. Never NULL. */
