@@ -235,6 +235,8 @@ def _open_reader(path: Path) -> Iterable[can.Message]:
     except ValueError as exc:
         raise UnsupportedLogFormat(f"{path}: {exc}; supported suffixes: "
                                    f"{', '.join(known)}") from None
+    except Exception as exc:  # a reader that parses a header at open: struct.error, EOFError...
+        raise BusLogError(f"{path}: not a readable {suffix} log ({exc})") from exc
 
 
 def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,

@@ -28,6 +28,7 @@ from .drive_client import DriveClient, DriveError
 from .parameter_table import load_trace_signals
 from .parameters import (ParamValueError, UnknownParameter, all_params, by_name, format_value,
                          names, parse_value, range_text)
+from .trace_capture import output_kind, parse_setup, parse_trigger, write_capture
 
 HISTORY = Path.home() / ".hdcon_history"
 DEFAULT_STORE = Path(os.environ.get("XDG_STATE_HOME", Path.home() / ".local" / "state")) \
@@ -70,7 +71,9 @@ class Console(cmd.Cmd):
         self._task_runner: Any = None
         self._task_result: Any = None
         self._task_record: Path | None = None
+        self._task_reported = True     # the background task's end was announced
         self.failed = False
+        self.unsaved = False           # a parameter changed since the last save
         from hil.scenario import load_scenario
         self.scenario = load_scenario(scenario)
 
@@ -80,18 +83,33 @@ class Console(cmd.Cmd):
         self.stdout.flush()
 
     def onecmd(self, line: str) -> bool:
+        from hil.scenario import ScenarioError
+        from .bus_log import BusLogError
         try:
             return bool(super().onecmd(line))
         except (DriveError, UsageError, ParamValueError, UnknownParameter, OSError,
-                ValueError) as e:
+                ValueError, BusLogError, ScenarioError) as e:
             self.failed = True
             self.say(f"error: {e}")
         except KeyboardInterrupt:
             self.say("^C")
+        except Exception as e:  # noqa: BLE001 - a bug must not end a session (a task may run)
+            self.failed = True
+            self.say(f"error: {type(e).__name__}: {e} (unexpected: please report it with the "
+                     "command you typed)")
         return False
 
     def emptyline(self) -> bool:
         return False
+
+    def postcmd(self, stop: bool, line: str) -> bool:
+        """Say when a background task has ended, at the next prompt (not in mid typing)."""
+        if self._task is not None and not self._task[0].is_alive() and not self._task_reported:
+            self._task_reported = True
+            result = self._task_result
+            why = str(result) if isinstance(result, Exception) else result.stop_reason
+            self.say(f"[run] the background task ended: {why}; `run result` for its figures")
+        return stop
 
     def default(self, line: str) -> bool:
         self.failed = True
@@ -172,7 +190,11 @@ class Console(cmd.Cmd):
     def do_estop(self, line: str) -> None:
         """estop: emergency stop, from any state; latched until `clear`."""
         self.client.estop("HOST_SOFTWARE")
-        self.say(f"emergency stop sent; drive {self.client.wait_state('ESTOP', 2.0)}")
+        try:
+            self.say(f"emergency stop sent; drive {self.client.wait_state('ESTOP', 2.0)}")
+        except DriveError as e:
+            raise DriveError(f"EMERGENCY_STOP sent, but NO drive confirmed it ({e}): do not "
+                             "rely on it, use the hardware stop") from None
 
     def do_clear(self, line: str) -> None:
         """clear: clear a latched fault or emergency stop (-> IDLE)."""
@@ -180,21 +202,69 @@ class Console(cmd.Cmd):
 
     # ------------------------------------------------------------ parameters
     def do_list(self, line: str) -> None:
-        """list [GROUP|TEXT]: parameters with value, unit, range and whether they may change
-        while running (live) or only when idle (locked)."""
-        (pattern,) = _args(line) or [""]
-        rows = [p for p in all_params() if pattern in p.group or pattern in p.name]
+        """list [GROUP | TEXT | live | locked | changed]: parameters with value, unit, range
+        and whether they may change while running (live) or only when idle (locked); a * marks
+        a value that is not the table's default. `help NAME` explains one."""
+        args = _args(line)
+        if len(args) > 1:
+            raise UsageError("list [GROUP | TEXT | live | locked | changed]")
+        pattern = args[0].lower() if args else ""
+        writable = [p for p in all_params() if not p.read_only]
+        if pattern == "live":
+            rows = [p for p in writable if p.live]
+        elif pattern == "locked":
+            rows = [p for p in writable if not p.live]
+        elif pattern == "changed":
+            rows = writable          # filtered by value below
+        else:
+            rows = [p for p in all_params() if pattern in p.group or pattern in p.name]
         if not rows:
             raise UsageError(f"no parameter matches {pattern!r}; groups: "
-                             f"{', '.join(sorted({p.group for p in all_params()}))}")
+                             f"{', '.join(sorted({p.group for p in all_params()}))}; or "
+                             "live, locked, changed")
+        values = {p: self.client.read(p) for p in rows}     # all read before printing
+        if pattern == "changed":
+            rows = [p for p in rows if values[p] != p.default]
+            if not rows:
+                self.say("every parameter has its default value")
+                return
         self.say(f"{'name':<28} {'value':>12}  {'range':<26} {'':6} group")
         for p in rows:
-            v = format_value(p, self.client.read(p))
+            v = format_value(p, values[p])
+            mark = "*" if not p.read_only and values[p] != p.default else " "
             flag = "ro" if p.read_only else ("live" if p.live else "locked")
-            self.say(f"{p.name:<28} {v:>12}  {range_text(p):<26} {flag:6} {p.group}")
+            self.say(f"{p.name:<28} {v:>12}{mark} {range_text(p):<26} {flag:6} {p.group}")
 
     def complete_list(self, text: str, *_: Any) -> list[str]:
-        return self._complete_names(text, sorted({p.group for p in all_params()}))
+        return self._complete_names(text, sorted({p.group for p in all_params()})
+                                    + ["live", "locked", "changed"])
+
+    def do_help(self, arg: str) -> None:
+        """help [COMMAND | PARAMETER]: what a command does, or what a parameter means."""
+        name = arg.strip()
+        if name and not hasattr(self, f"do_{name}"):
+            try:
+                p = by_name(name)
+            except UnknownParameter:
+                pass
+            else:
+                flag = "read-only" if p.read_only else (
+                    "live: may change while running" if p.live else
+                    "locked: changes only while IDLE, FAULT or ESTOP")
+                default = "" if p.read_only else f", default {format_value(p, p.default)}"
+                self.say(f"{p.name}: {p.description}")
+                self.say(f"  {range_text(p)}{default}; {flag}; group {p.group}, id {p.id}")
+                return
+        super().do_help(arg)
+
+    def complete_help(self, text: str, *_: Any) -> list[str]:
+        commands = [n[3:] for n in self.get_names() if n.startswith("do_") and n != "do_EOF"]
+        return self._complete_names(text, sorted(set(commands)) + names())
+
+    def print_topics(self, header: str, cmds: Any, cmdlen: int, maxcol: int) -> None:
+        cmds = [c for c in cmds if c != "EOF"]     # Ctrl-D leaves; not a command to list
+        if cmds:
+            super().print_topics(header, cmds, cmdlen, maxcol)
 
     def do_get(self, line: str) -> None:
         """get NAME...: read parameters from the drive."""
@@ -211,12 +281,13 @@ class Console(cmd.Cmd):
 
     def do_set(self, line: str) -> None:
         """set NAME VALUE: write a parameter (checked here and on the drive). Locked parameters
-        only change while the drive is IDLE or FAULT; `save` makes changes survive a reset."""
+        only change while the drive is IDLE, FAULT or ESTOP; `save` makes changes survive a reset."""
         args = _args(line)
         if len(args) != 2:
             raise UsageError("set NAME VALUE")
         p = by_name(args[0])
         now = self.client.write(p, parse_value(p, args[1]))
+        self.unsaved = True
         unit = f" {p.unit}" if p.unit and p.type == "f32" else ""
         self.say(f"{p.name} = {format_value(p, now)}{unit}")
 
@@ -235,11 +306,50 @@ class Console(cmd.Cmd):
     def do_save(self, line: str) -> None:
         """save: store the drive's parameters in its flash (two copies; survives a power cut)."""
         self.say(f"saved: store #{self.client.save()}")
+        self.unsaved = False
 
     def do_defaults(self, line: str) -> None:
         """defaults: the table's defaults (not saved until `save`)."""
         self.client.restore_defaults()
+        self.unsaved = True
         self.say("defaults restored (not saved: `save` to keep them)")
+
+    def do_dump(self, line: str) -> None:
+        """dump FILE: the drive's writable parameters into a TOML file (value, range, live or
+        locked, group), to keep, diff or `load` into another drive."""
+        from .parameter_file import write_dump
+        args = _args(line)
+        if len(args) != 1:
+            raise UsageError("dump FILE   (e.g. dump tuned.toml)")
+        values = {p: self.client.read(p) for p in all_params() if not p.read_only}
+        write_dump(Path(args[0]), values, self.conn.description)
+        changed = sum(1 for p, v in values.items() if v != p.default)
+        self.say(f"dumped {len(values)} parameters ({changed} not at their default) -> {args[0]}")
+
+    def do_load(self, line: str) -> None:
+        """load FILE: write a `dump` file's parameters to the drive. The whole file is checked
+        first (nothing is written if one entry is bad); locked parameters need IDLE."""
+        from .parameter_file import read_dump
+        args = _args(line)
+        if len(args) != 1:
+            raise UsageError("load FILE   (a file written by `dump`)")
+        pairs, warnings = read_dump(Path(args[0]))
+        for w in warnings:
+            self.say(f"note: {w}")
+        have = {p: self.client.read(p) for p, _ in pairs}
+        todo = [(p, v) for p, v in pairs if have[p] != v]
+        locked = [p.name for p, _ in todo if not p.live]
+        state = self.client.state()
+        if locked and state not in ("IDLE", "FAULT", "ESTOP"):
+            raise UsageError(f"the drive is {state}: {', '.join(locked)} are locked; "
+                             "`disarm` (or `run stop`) first; nothing was written")
+        for p, v in todo:
+            self.client.write(p, v)
+            self.say(f"  {p.name}: {format_value(p, have[p])} -> {format_value(p, v)}")
+        if todo:
+            self.unsaved = True
+        self.say(f"loaded {len(todo)} changed of {len(pairs)} parameters"
+                 + (" (not saved: `save` to keep them)" if todo else ""))
 
     # ------------------------------------------------------------ live views
     def _tracker(self) -> Any:
@@ -406,17 +516,24 @@ class Console(cmd.Cmd):
                 raise UsageError("no task is running")
             self._task[1].set()
             self._task[0].join(5.0)
-            self.say("task stopped")
+            self._task_reported = True
+            self.say(f"task stopped; drive {self.client.state() or '?'}")
             return
         if args[:1] == ["result"]:
-            if self._task is None:
-                raise UsageError("no task has run in the background")
-            if self._task[0].is_alive():
+            if self._task is not None and self._task[0].is_alive():
                 self.say(f"task running: t = {self._task_runner._t:.2f} s of "
                          f"{self._task_runner.scenario.task.duration:g} s")
+            elif self._task_result is None:
+                raise UsageError("no task has run yet: `run [TASKFILE]`")
             else:
+                self._task_reported = True
                 self._report(self._task_result, self._task_runner)
             return
+        unknown = [a for a in args if a.startswith("--")
+                   and a not in ("--record", "--gains", "--background")]
+        if unknown:
+            raise UsageError(f"run does not take {', '.join(unknown)}: "
+                             "run [TASKFILE] [--background] [--record LOG] [--gains]")
         if self._task is not None and self._task[0].is_alive():
             raise UsageError("a task is running: `run stop` first")
         record = None
@@ -444,20 +561,27 @@ class Console(cmd.Cmd):
                     self._task_result = e
             thread = threading.Thread(target=work, name="task", daemon=True)
             self._task = (thread, stop)
+            self._task_result, self._task_reported = None, False
             thread.start()
             self.say(f"running {path.name} ({duration:g} s) in the background: "
                      "`run result`, `run stop`")
             return
         self.say(f"running {path.name} ({duration:g} s) ...")
 
+        tty = bool(getattr(self.stdout, "isatty", lambda: False)())
+
         def progress(frac: float, _: object) -> None:
-            self.stdout.write(f"\r  t = {frac * duration:5.2f} s")
-            self.stdout.flush()
+            if tty:                      # a pipe or a log gets no carriage-return counter
+                self.stdout.write(f"\r  t = {frac * duration:5.2f} s")
+                self.stdout.flush()
         try:
             result = runner.run(progress, stop=stop)
         except KeyboardInterrupt:
             stop.set()
-            raise
+            self.say(f"\n  run interrupted: the drive was disarmed; drive "
+                     f"{self.client.state() or '?'}")
+            return
+        self._task_result = result
         self._report(result, runner)
 
     def _report(self, result: Any, runner: Any) -> None:
@@ -482,6 +606,11 @@ class Console(cmd.Cmd):
     def complete_run(self, text: str, *_: Any) -> list[str]:
         return _files(text)
 
+    def complete_dump(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    complete_load = complete_dump
+
     # ------------------------------------------------------------ trace
     def do_trace(self, line: str) -> None:
         """trace signals | trace setup SIG [SIG..] [--decimation N]
@@ -496,26 +625,17 @@ class Console(cmd.Cmd):
             for s in load_trace_signals():
                 self.say(f"{s.name:<18} {s.unit:<8} {s.description}")
         elif sub == "setup":
-            dec = 1
-            if "--decimation" in rest:
-                i = rest.index("--decimation")
-                dec = int(rest[i + 1])
-                del rest[i:i + 2]
-            self.client.trace_configure(rest, dec)
-            per = 4096 // len(rest)
-            self.say(f"trace: {', '.join(rest)}, every {dec} joint tick(s): {per} samples, "
-                     f"{per * dec * self.scenario.controller.joint_period:.3f} s")
+            setup = parse_setup(rest)
+            self.client.trace_configure(list(setup.signals), setup.decimation)
+            per = 4096 // len(setup.signals)
+            self.say(f"trace: {', '.join(setup.signals)}, every {setup.decimation} joint "
+                     f"tick(s): {per} samples, "
+                     f"{per * setup.decimation * self.scenario.controller.joint_period:.3f} s")
         elif sub == "arm":
-            pre = 0
-            if "--pre" in rest:
-                i = rest.index("--pre")
-                pre = int(rest[i + 1])
-                del rest[i:i + 2]
-            mode = (rest[0] if rest else "immediate").upper()
-            source = rest[1] if len(rest) > 1 else None
-            level = float(rest[2]) if len(rest) > 2 else 0.0
-            self.client.trace_arm(mode, source, level, pre)
-            self.say(f"trace armed: {mode.lower()}" + (f" on {source} {level:g}" if source else ""))
+            trig = parse_trigger(rest)
+            self.client.trace_arm(trig.mode, trig.source, trig.level, trig.pretrigger_pct)
+            self.say(f"trace armed: {trig.mode.lower()}"
+                     + (f" on {trig.source} {trig.level:g}" if trig.source else ""))
         elif sub == "status":
             st = self.client.trace_status()
             self.say(f"trace {st['state']}: {st['recorded']} samples x {st['channels']} "
@@ -524,35 +644,13 @@ class Console(cmd.Cmd):
             self.client.trace_abort()
             self.say("trace aborted")
         elif sub == "get":
-            self._trace_get(rest[0] if rest else "trace.png")
+            path = Path(rest[0] if rest else "trace.png")
+            output_kind(path)                       # a wrong suffix fails before the download
+            cap = self.client.trace_download(self.scenario.controller.joint_period)
+            write_capture(cap, path)
+            self.say(f"trace: {cap.values.shape[0]} samples of {', '.join(cap.signals)} -> {path}")
         else:
             raise UsageError("trace signals|setup|arm|status|get|abort")
-
-    def _trace_get(self, out: str) -> None:
-        import numpy as np
-        cap = self.client.trace_download(self.scenario.controller.joint_period)
-        path = Path(out)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".csv":
-            header = "t_s," + ",".join(cap.signals)
-            np.savetxt(path, np.column_stack([cap.t, cap.values]), delimiter=",",
-                       header=header, comments="")
-        else:
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-            fig, axes = plt.subplots(len(cap.signals), 1, sharex=True, squeeze=False,
-                                     figsize=(9, 2.2 * len(cap.signals)))
-            for ax, name, unit, col in zip(axes[:, 0], cap.signals, cap.units, cap.values.T):
-                ax.plot(cap.t * 1e3, col, lw=0.9)
-                ax.axvline(0.0, color="r", lw=0.6, ls=":")
-                ax.set_ylabel(f"{name} [{unit}]" if unit else name)
-                ax.grid(alpha=0.3)
-            axes[-1, 0].set_xlabel("time from trigger [ms]")
-            fig.tight_layout()
-            fig.savefig(path, dpi=90)
-            plt.close(fig)
-        self.say(f"trace: {cap.values.shape[0]} samples of {', '.join(cap.signals)} -> {path}")
 
     def complete_trace(self, text: str, line: str, *_: Any) -> list[str]:
         words = line.split()
@@ -639,7 +737,17 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from hil.scenario import ScenarioError
     args = parser().parse_args(argv)
+    if args.interface == LOOPBACK and args.channel is not None:
+        # tuning a simulation while believing it is vcan0 is the worst mistake to allow
+        print(f"hdcon: --channel {args.channel} needs --interface (e.g. --interface socketcan "
+              f"--channel {args.channel}); without it hdcon starts the loopback bench",
+              file=sys.stderr)
+        return 2
+    if not args.speed > 0:
+        print("hdcon: --speed must be > 0 (1 = real time)", file=sys.stderr)
+        return 2
     if args.interface == "socketcan" and args.channel is None:
         args.channel = "vcan0"
     try:
@@ -648,7 +756,15 @@ def main(argv: list[str] | None = None) -> int:
     except ConnectionProblem as e:
         print(f"hdcon: {e}", file=sys.stderr)
         return 2
-    console = Console(conn, args.scenario)
+    except (ScenarioError, OSError) as e:
+        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
+        return 2
+    try:
+        console = Console(conn, args.scenario)
+    except (ScenarioError, OSError) as e:
+        conn.close()
+        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
+        return 2
     try:
         ok = console.connect()
         if args.command:
@@ -665,6 +781,8 @@ def main(argv: list[str] | None = None) -> int:
                     words = []
                     if console.failed:
                         break
+            if console.unsaved and args.interface == LOOPBACK:
+                console.say("note: not saved, so gone with this process: chain `\\; save`")
             return 1 if console.failed else 0
         _readline(console)
         console.say("type `help` for the commands, Tab completes, `quit` leaves")

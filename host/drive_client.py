@@ -179,6 +179,10 @@ class DriveClient:
         while state not in wanted:
             left = deadline - time.monotonic()
             if left <= 0:
+                if state is None:
+                    raise DriveError(f"no drive state heard in {timeout:g} s (wanted "
+                                     f"{' or '.join(wanted)}): is the drive powered and on "
+                                     "this bus, and is a cycle master sending SYNC?")
                 raise DriveError(f"the drive stayed {state} (wanted {' or '.join(wanted)})")
             self._status_event.clear()
             self._status_event.wait(min(left, 0.1))
@@ -220,8 +224,10 @@ class DriveClient:
             "READ_ONLY": f"{name} is read-only",
             "OUT_OF_RANGE": f"{name}: value out of range ({range_text(spec) if spec else '?'})",
             "WRONG_STATE": f"refused while the drive is {self.state() or 'busy'}: "
-                           + (f"{name} is locked while armed or running; disarm first"
-                              if spec else "disarm first (IDLE or FAULT)"),
+                           + (f"{name} is locked while armed or running; disarm first "
+                              "(`run stop` ends a task)"
+                              if spec else "only while IDLE, FAULT or ESTOP: disarm first "
+                              "(`run stop` ends a task)"),
             "STORAGE_ERROR": "the drive has no parameter store" if v == NO_STORE
                              else f"the drive's parameter store failed (store code {int(v)})",
             "BAD_VALUE": f"{name}: not a value of type {spec.type if spec else '?'}",

@@ -37,8 +37,9 @@ def names() -> list[str]:
 
 
 def by_name(name: str) -> ParamSpec:
+    key = name.lower()           # names are lower case; RHO1 is rho1
     for p in load_parameters():
-        if p.name == name:
+        if p.name == key:
             return p
     raise UnknownParameter(name)
 
@@ -52,6 +53,8 @@ def by_id(pid: int) -> ParamSpec | None:
 
 
 def range_text(p: ParamSpec) -> str:
+    if p.read_only:
+        return "read-only"
     if p.type == "enum":
         return " | ".join(name for name, _ in p.choices)
     if p.type == "bool":
@@ -91,6 +94,8 @@ def parse_value(p: ParamSpec, text: str) -> float:
 
 
 def format_value(p: ParamSpec, v: float) -> str:
+    if p.name == "param_table_id":   # a CRC: shown as the banner and the README show it
+        return f"0x{int(v):04X}"
     if p.type == "enum":
         return p.choice_name(v) or f"?{v:g}"
     if p.type == "bool":

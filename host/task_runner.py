@@ -23,6 +23,7 @@ import can
 from hil.bench import SYNC_MODULUS
 
 from .drive_client import DriveClient, DriveError
+from .parameter_table import ParamSpec
 from .parameters import all_params, by_id, by_name, format_value
 from .protocol import Received
 
@@ -75,6 +76,7 @@ class TaskRunner:
         self._messages: list[can.Message] = []
         self._state: str | None = None
         self._t = 0.0
+        self.restore: list[tuple[ParamSpec, float]] = []   # the operator's values, put back
 
     def configure(self, progress: Callable[[str], None] = lambda s: None, *,
                   gains: bool = False) -> list[tuple[str, str, str]]:
@@ -100,7 +102,11 @@ class TaskRunner:
             have = self.client.read(spec)
             if have != want:
                 self.client.write(spec, want)
-                changes.append((spec.name, format_value(spec, have), format_value(spec, want)))
+                note = " (for this run only: the host is not real-time)" if spec is age else ""
+                if spec is age:
+                    self.restore.append((spec, have))
+                changes.append((spec.name, format_value(spec, have),
+                                format_value(spec, want) + note))
                 progress(f"{spec.name}: {format_value(spec, have)} -> {format_value(spec, want)}")
         return changes
 
@@ -160,6 +166,11 @@ class TaskRunner:
             self.client.wait_state(("IDLE", "FAULT", "ESTOP"), 2.0)
         except DriveError:
             pass
+        for spec, value in self.restore:     # a supervision limit loosened for the run only
+            try:
+                self.client.write(spec, value)
+            except DriveError as e:
+                out.stop_reason += f"; {spec.name} not restored to {format_value(spec, value)}: {e}"
         out.messages = list(self._messages)
         out.wall_s = time.monotonic() - wall0
         return out

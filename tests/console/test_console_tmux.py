@@ -25,6 +25,40 @@ def test_a_tuning_session_in_the_interactive_console(tmp_path: Path) -> None:
     assert "set rho1 80" in history, "the shell keeps its history"
 
 
+def test_bad_input_never_ends_the_session_and_the_shell_explains(tmp_path: Path) -> None:
+    """A broken log, a trace typo, an unknown option: an error line each and the shell goes on
+    (a task may be running). Parameters explain themselves, dump and load round-trip."""
+    garbage = tmp_path / "garbage.blf"
+    garbage.write_bytes(b"not a log at all")
+    dump = tmp_path / "tuned.toml"
+    c = _console(tmp_path, tmp_path / "store.bin")
+    try:
+        c.wait_for(r"connected: .*drive IDLE", 30)
+        c.command(f"plotlog {garbage}", r"error: .*garbage\.blf: not a readable \.blf log")
+        c.command("trace arm rising force_n", r"error: `trace arm rising` needs SIG and LEVEL")
+        c.command("run --bogus", r"error: run does not take --bogus")
+        c.command("help rho1", r"rho1: Sliding amplitude rho of joint 1 .*\n.*default 100; live")
+        c.command("list changed", r"every parameter has its default value")
+        c.command("set rho1 80", r"rho1 = 80 N m")
+        c.command("list changed", r"rho1\s+80\*")
+        c.command(f"dump {dump}", r"dumped 49 parameters \(1 not at their default\)")
+        c.command("defaults", r"defaults restored")
+        c.command(f"load {dump}", r"loaded 1 changed of 49 parameters")
+        c.command("get RHO1", r"rho1 = 80 N m")
+        c.command("run --background", r"in the background", 30)
+        c.wait_for(r"x", 0.1)
+        deadline_cmds = 0
+        while "[run] the background task ended: completed" not in c.screen():
+            c.command("status", r"state \w+", 15)       # the notice comes at a prompt
+            deadline_cmds += 1
+            assert deadline_cmds < 60, c.screen()[-2000:]
+        c.command("run result", r"faults seen", 30)
+        c.send("quit")
+        c.wait_for(r"CONSOLE-EXITED 0", 15)
+    finally:
+        c.close()
+
+
 def _oneshot(tmp_path: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([str(HDCON), "--store", str(tmp_path / "store.bin"), *args],
                           cwd=REPO, capture_output=True, text=True, timeout=120,

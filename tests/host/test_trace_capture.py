@@ -1,0 +1,49 @@
+"""The trace command's arguments are checked on the host before anything goes on the bus: a
+typo must never arm a trigger at a level nobody typed."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from host.trace_capture import TraceUsage, output_kind, parse_setup, parse_trigger
+
+
+def test_a_setup_takes_one_to_four_distinct_known_signals_and_a_decimation():
+    s = parse_setup(["force_n", "force_desired", "--decimation", "5"])
+    assert s.signals == ("force_n", "force_desired") and s.decimation == 5
+    assert parse_setup(["sigma1"]).decimation == 1
+    for bad, why in ((["force_n", "--decimation", "abc"], "not a whole number"),
+                     (["force_n", "--decimation", "0"], "outside 1 .. 1000"),
+                     (["force_n", "--decimation"], "needs a number"),
+                     (["force_n", "force_n"], "given twice"),
+                     (["forc"], "no trace signal 'forc'"),
+                     ([], "0 signals"),
+                     (["sigma1", "sigma2", "tau1", "tau2", "force_n"], "5 signals")):
+        with pytest.raises(TraceUsage, match=why):
+            parse_setup(bad)
+
+
+def test_a_level_trigger_needs_its_signal_and_level():
+    t = parse_trigger(["step", "force_desired", "5", "--pre", "20"])
+    assert (t.mode, t.source, t.level, t.pretrigger_pct) == ("STEP", "force_desired", 5.0, 20)
+    assert parse_trigger([]).mode == "IMMEDIATE"
+    assert parse_trigger(["fault", "--pre", "50"]).pretrigger_pct == 50
+    assert parse_trigger(["falling", "force_n", "-3.5"]).level == -3.5
+    for bad, why in ((["rising", "force_n"], "needs SIG and LEVEL"),
+                     (["step", "force_n", "abc"], "SIZE 'abc' is not a number"),
+                     (["step", "force_n", "-1"], "> 0"),
+                     (["rising", "force_n", "nan"], "finite"),
+                     (["sideways"], "trigger 'sideways'"),
+                     (["fault", "force_n"], "takes no signal"),
+                     (["immediate", "--pre", "20"], "no history"),
+                     (["fault", "--pre", "150"], "outside 0 .. 99")):
+        with pytest.raises(TraceUsage, match=why):
+            parse_trigger(bad)
+
+
+def test_the_output_format_is_checked_before_a_download():
+    assert output_kind(Path("a.csv")) == "csv"
+    assert output_kind(Path("a.PNG")) == "png"
+    with pytest.raises(TraceUsage, match=r"\.csv or an image"):
+        output_kind(Path("a.txt"))
