@@ -20,6 +20,7 @@ error frames are not counted.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -172,6 +173,32 @@ class RunLog:
     state_names: dict[int, str]
     bus_load: BusLoad
     fault_table: dict[int, str] = field(default_factory=dict)
+    t_origin: float = 0.0       # times count from this instant, s after the first frame
+
+    @property
+    def t_end(self) -> float:
+        """The last frame's time on this log's time axis."""
+        return self.duration_s - self.t_origin
+
+    def running_since(self) -> float | None:
+        """When the drive first became RUNNING (on this log's time axis), or None."""
+        for change in self.state_changes:
+            if change.name == "RUNNING":
+                return change.t
+        return None
+
+    def aligned_to_running(self) -> RunLog:
+        """The same log with t = 0 where the drive first became RUNNING (task time), so two
+        runs overlay sample on sample; unchanged when it never ran."""
+        t0 = self.running_since()
+        if t0 is None or t0 == 0.0:
+            return self
+        shift = {m: {s: Series(series.t - t0, series.y) for s, series in by.items()}
+                 for m, by in self.signals.items()}
+        return dataclasses.replace(
+            self, signals=shift, t_origin=self.t_origin + t0,
+            state_changes=[dataclasses.replace(c, t=c.t - t0) for c in self.state_changes],
+            fault_changes=[dataclasses.replace(c, t=c.t - t0) for c in self.fault_changes])
 
     def series(self, message: str, signal: str) -> Series:
         """The accepted values of one signal; empty when no frame of the message came."""

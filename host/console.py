@@ -468,14 +468,14 @@ class Console(cmd.Cmd):
 
     def do_plotlog(self, line: str) -> None:
         """plotlog LOG [PNG]: summarise a recorded log and plot it (force, velocity, torques,
-        state) to PNG (default: LOG with .png)."""
+        state) to PNG (default: LOG with .png); times are task time (0 = drive RUNNING)."""
         from .bus_log import read_bus_log
         from .run_plots import plot_run
         from .run_summary import render_summary, summarize
         args = _args(line)
         if not args:
             raise UsageError("plotlog LOG [PNG]")
-        log = read_bus_log(args[0])
+        log = read_bus_log(args[0]).aligned_to_running()     # times in task time
         self.say(render_summary(summarize(log, surface=self.scenario.surface)))
         png = Path(args[1]) if len(args) > 1 else Path(args[0]).with_suffix(".png")
         self.say(f"plot: {plot_run(log, png, surface=self.scenario.surface)}")
@@ -491,7 +491,8 @@ class Console(cmd.Cmd):
         args = _args(line)
         if len(args) < 2:
             raise UsageError("compare LOG_A LOG_B [PNG]")
-        a, b = read_bus_log(args[0]), read_bus_log(args[1])
+        a = read_bus_log(args[0]).aligned_to_running()      # both in task time
+        b = read_bus_log(args[1]).aligned_to_running()
         labels = (Path(args[0]).stem, Path(args[1]).stem)
         self.say(compare(summarize(a, surface=self.scenario.surface),
                          summarize(b, surface=self.scenario.surface), labels=labels))

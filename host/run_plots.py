@@ -48,7 +48,7 @@ def _save(fig: plt.Figure, path: str | Path) -> Path:
 def _state_steps(log: RunLog) -> tuple[np.ndarray, np.ndarray]:
     if not log.state_changes:
         return np.array([]), np.array([])
-    t = [c.t for c in log.state_changes] + [log.duration_s]
+    t = [c.t for c in log.state_changes] + [log.t_end]
     v = [c.value for c in log.state_changes]
     return np.asarray(t), np.asarray(v + v[-1:])
 
@@ -88,7 +88,9 @@ def _state_axis(ax: plt.Axes, logs: list[tuple[RunLog, str]]) -> None:
     if ticks:
         ax.set_ylim(min(ticks) - 0.5, max(ticks) + 0.5)
     ax.set_ylabel("drive state")
-    ax.set_xlabel("time since the first frame [s]")
+    aligned = all(log.t_origin != 0.0 for log, _ in logs)
+    ax.set_xlabel("task time: since the drive became RUNNING [s]" if aligned
+                  else "time since the first frame [s]")
 
 
 def _finish(axes: np.ndarray) -> None:
@@ -117,7 +119,9 @@ def plot_compare(a: RunLog, b: RunLog, path: str | Path, *,
                  labels: tuple[str, str] = ("A", "B"), surface: Surface | None = None,
                  arm: Arm = Arm(), title: str | None = None,
                  size_px: tuple[int, int] = DEFAULT_SIZE_PX) -> Path:
-    """Two runs overlaid (A solid, B dotted) on the same four axes. Returns the PNG path."""
+    """Two runs overlaid (A solid, B dotted) on the same four axes, each on its task time
+    (t = 0 where its drive became RUNNING). Returns the PNG path."""
+    a, b = a.aligned_to_running(), b.aligned_to_running()
     fig, axes = _figure(4, size_px)
     for log, label, style in ((a, labels[0], "-"), (b, labels[1], ":")):
         sig = task_signals(log, surface=surface, arm=arm)

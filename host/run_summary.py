@@ -259,7 +259,7 @@ def _time_in_state(log: RunLog) -> dict[str, float]:
     out: dict[str, float] = {}
     changes = log.state_changes
     for i, c in enumerate(changes):
-        end = changes[i + 1].t if i + 1 < len(changes) else log.duration_s
+        end = changes[i + 1].t if i + 1 < len(changes) else log.t_end
         out[c.name] = out.get(c.name, 0.0) + max(0.0, end - c.t)
     return out
 

@@ -12,7 +12,7 @@ import pytest
 
 from host.bus_budget import worst_case_bits
 from host.bus_log import (LogFileNotFound, NoDriveFrames, UnsupportedLogFormat,
-                          drive_state_names, fault_bit_names, fault_names, read_bus_log,
+                          decode_messages, drive_state_names, fault_bit_names, fault_names, read_bus_log,
                           supported_suffixes)
 from host.protocol import Protocol, load_database
 
@@ -181,3 +181,17 @@ def test_the_bench_log(bench_run):
     running = 2
     assert names[running] in log.states_seen
     assert log.state_changes[-1].value != running   # the bench disables the drive at the end
+
+
+def test_two_recordings_of_one_run_align_on_the_running_edge(synthetic):
+    """Recordings started at different moments (here: 120 frames later) put every sample at
+    the same task time once aligned to RUNNING: what `compare` and `plotlog` show."""
+    full = decode_messages(synthetic.messages).aligned_to_running()
+    late = decode_messages(synthetic.messages[120:]).aligned_to_running()
+    assert full.running_since() == 0.0 and late.running_since() == 0.0
+    ta, tb = full.series("FORCE_MEAS", "fy").t, late.series("FORCE_MEAS", "fy").t
+    np.testing.assert_allclose(ta[-len(tb):], tb, atol=1e-9)
+    assert full.t_origin > late.t_origin > 0.0
+    assert full.t_end == pytest.approx(late.t_end)
+    unaligned = decode_messages(synthetic.messages)
+    assert unaligned.t_origin == 0.0 and unaligned.t_end == unaligned.duration_s
