@@ -370,20 +370,28 @@ class Console(cmd.Cmd):
         self.client.add_listener(feed)
         drawn = 0
         end = None if seconds is None else time.monotonic() + seconds
-        self.stdout.write(HIDE)
+        # a terminal gets the view redrawn in place 10 times a second; a pipe or a log gets a
+        # plain snapshot every second, no escape codes (for scripts: `hdcon monitor 10 > log`)
+        tty = bool(getattr(self.stdout, "isatty", lambda: False)())
+        if tty:
+            self.stdout.write(HIDE)
         try:
             while end is None or time.monotonic() < end:
                 lines = render(tracker)
-                if drawn:
-                    self.stdout.write(f"\x1b[{drawn}F")
-                self.stdout.write("".join(f"\x1b[2K{ln}\n" for ln in lines))
+                if tty:
+                    if drawn:
+                        self.stdout.write(f"\x1b[{drawn}F")
+                    self.stdout.write("".join(f"\x1b[2K{ln}\n" for ln in lines))
+                else:
+                    self.stdout.write("".join(f"{ln}\n" for ln in lines) + "\n")
                 self.stdout.flush()
                 drawn = len(lines)
-                time.sleep(0.1)
+                time.sleep(0.1 if tty else 1.0)
         except KeyboardInterrupt:
             pass
         finally:
-            self.stdout.write(SHOW)
+            if tty:
+                self.stdout.write(SHOW)
             self.stdout.flush()
             self.client.remove_listener(feed)
             self.client.decode_all = False
@@ -411,11 +419,11 @@ class Console(cmd.Cmd):
 
         def render(tr: Any) -> list[str]:
             h = tr.history
-            if what == "torque":
-                body = plot([list(h[a]), list(h[b])], 70, 12)
-            else:
-                body = plot([list(h[a])], 70, 12, reference=list(h[b]))
-            return [f"{what} [{unit}] (last {len(h[a])} task samples; Ctrl-C ends)"] + body
+            head = f"{what} [{unit}] (last {len(h[a])} task samples; Ctrl-C ends)"
+            if what == "torque":      # one chart per joint: two braille traces look alike
+                return ([head, "tau1"] + plot([list(h[a])], 70, 6)
+                        + ["tau2"] + plot([list(h[b])], 70, 6))
+            return [head] + plot([list(h[a])], 70, 12, reference=list(h[b]))
         self._live(_seconds(rest[0]) if rest else None, render)
 
     def complete_plot(self, text: str, *_: Any) -> list[str]:

@@ -76,7 +76,8 @@ def _fit(text: str, width: int) -> str:
 def render_monitor(tel: Telemetry, width: int = MONITOR_WIDTH) -> list[str]:
     """The monitor frame: MONITOR_LINES lines of exactly `width` characters."""
     state = tel.drive_state or "--"
-    faults = ", ".join(tel.fault_names) if tel.fault_names else "none"
+    faults = ", ".join(tel.fault_names) if tel.fault_names else (
+        "none" if tel.status_age_s is not None else "--")     # no DRIVE_STATUS yet: unknown
     cycle = str(tel.cycle) if tel.cycle is not None else "--"
 
     def err(x: float | None, xd: float | None, fmt: str, w: int) -> str:

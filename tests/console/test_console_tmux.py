@@ -80,6 +80,13 @@ def test_one_shot_subcommands_for_scripts(tmp_path: Path) -> None:
     assert r.returncode == 1 and "no parameter 'nonsense'" in r.stdout, r.stdout
 
 
+def test_a_monitor_into_a_pipe_is_plain_snapshots(tmp_path: Path) -> None:
+    r = _oneshot(tmp_path, "monitor", "2.5")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "\x1b" not in r.stdout, "no cursor codes into a pipe or a log"
+    assert r.stdout.count("HDC drive monitor") >= 2, r.stdout
+
+
 def test_connection_errors_say_what_to_do(tmp_path: Path) -> None:
     r = _oneshot(tmp_path, "--interface", "nosuchbus", "status")
     assert r.returncode == 2 and "no CAN interface 'nosuchbus': use one of" in r.stderr

@@ -42,7 +42,9 @@ def test_state_faults_and_values_are_shown():
         assert part in text, part
     assert "STALE" not in text
     assert "STALE" in "\n".join(render_monitor(Telemetry(status_age_s=0.5)))
-    assert "faults none" in "\n".join(render_monitor(Telemetry(drive_state="A")))
+    assert "faults none" in "\n".join(render_monitor(Telemetry(drive_state="A", status_age_s=0.0)))
+    # no DRIVE_STATUS yet: the faults are unknown, not "none"
+    assert "faults --" in "\n".join(render_monitor(Telemetry(drive_state="A")))
 
 
 def test_tracker_keeps_the_latest_from_the_frames():
