@@ -70,6 +70,25 @@ void hdc_params_defaults(hdc_config *cfg, hdc_drive_limits *limits)
     hdc_config_derive_gains(cfg);
 }
 
+/* A changed set taken whole or not at all: gains re-derived, then validated as a set
+ * (the reason into *why); on refusal cfg and limits are untouched. */
+static hdc_param_result commit(hdc_config *next, const hdc_drive_limits *next_limits,
+                               hdc_config *cfg, hdc_drive_limits *limits, hdc_status *why)
+{
+    hdc_status st;
+    hdc_config_derive_gains(next);
+    st = hdc_params_validate(next, next_limits);
+    if (why != 0) {
+        *why = st;
+    }
+    if (st != HDC_OK) {
+        return HDC_PARAM_E_CONFIG;
+    }
+    *cfg = *next;
+    *limits = *next_limits;
+    return HDC_PARAM_OK;
+}
+
 hdc_param_result hdc_params_write(hdc_config *cfg, hdc_drive_limits *limits, uint16_t id,
                                   float value, hdc_status *why)
 {
@@ -77,7 +96,6 @@ hdc_param_result hdc_params_write(hdc_config *cfg, hdc_drive_limits *limits, uin
     hdc_drive_limits next_limits = *limits;
     const hdc_param_info *info = hdc_param_find(id);
     hdc_param_result r;
-    hdc_status st;
     if (info == 0) {
         return HDC_PARAM_E_UNKNOWN;
     }
@@ -89,17 +107,7 @@ hdc_param_result hdc_params_write(hdc_config *cfg, hdc_drive_limits *limits, uin
         return r;
     }
     (void)hdc_param_put(&next, &next_limits, id, value);
-    hdc_config_derive_gains(&next);
-    st = hdc_params_validate(&next, &next_limits);
-    if (why != 0) {
-        *why = st;
-    }
-    if (st != HDC_OK) {
-        return HDC_PARAM_E_CONFIG;
-    }
-    *cfg = next;
-    *limits = next_limits;
-    return HDC_PARAM_OK;
+    return commit(&next, &next_limits, cfg, limits, why);
 }
 
 static void put_u16(uint8_t *p, uint16_t v)
@@ -163,7 +171,7 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
     hdc_config next;
     hdc_drive_limits next_limits;
     uint16_t count, i, unknown = 0U;
-    hdc_status st;
+    hdc_param_result r;
     if (buf == 0 || cfg == 0 || limits == 0 || len < 4U) {
         return HDC_PARAM_E_VALUE;
     }
@@ -178,7 +186,6 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
         const uint16_t id = get_u16(e);
         const float v = get_f32(&e[2]);
         const hdc_param_info *info = hdc_param_find(id);
-        hdc_param_result r;
         if (info == 0 || (info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U) {
             unknown++;
             continue;
@@ -189,18 +196,9 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
         }
         (void)hdc_param_put(&next, &next_limits, id, v);
     }
-    hdc_config_derive_gains(&next);
-    st = hdc_params_validate(&next, &next_limits);
-    if (why != 0) {
-        *why = st;
-    }
-    if (st != HDC_OK) {
-        return HDC_PARAM_E_CONFIG;
-    }
-    *cfg = next;
-    *limits = next_limits;
-    if (skipped != 0) {
+    r = commit(&next, &next_limits, cfg, limits, why);
+    if (r == HDC_PARAM_OK && skipped != 0) {
         *skipped = unknown;
     }
-    return HDC_PARAM_OK;
+    return r;
 }

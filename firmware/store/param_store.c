@@ -22,6 +22,8 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "crc32.h"
+
 #define STORE_MAGIC 0x50434448UL /* "HDCP" in a little-endian byte dump */
 
 enum {
@@ -83,22 +85,6 @@ static bool layout_of(const hdc_flash *flash, layout *l)
     return true;
 }
 
-/* CRC-32, IEEE 802.3 (reflected, polynomial 0xEDB88320), bitwise: no table in flash or RAM,
- * and the payload is at most 1 KiB, so speed does not matter. Start with 0xFFFFFFFF, finish
- * with ~crc (the same value zlib.crc32 gives). */
-static uint32_t crc32_update(uint32_t crc, const uint8_t *p, uint32_t n)
-{
-    uint32_t i;
-    unsigned b;
-    for (i = 0U; i < n; ++i) {
-        crc ^= p[i];
-        for (b = 0U; b < 8U; ++b) {
-            crc = (crc >> 1) ^ (0xEDB88320UL & (0UL - (crc & 1UL)));
-        }
-    }
-    return crc;
-}
-
 static void put_u32le(uint8_t *p, uint32_t v)
 {
     p[0] = (uint8_t)v;
@@ -139,14 +125,14 @@ static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, co
     if (get_u32le(&buf[0]) != STORE_MAGIC || ci->length > l->max_len) {
         return HDC_FLASH_OK; /* erased, torn or foreign: not a copy (and never read past it) */
     }
-    crc = crc32_update(0xFFFFFFFFUL, buf, (uint32_t)HEADER_FIELDS_BYTES);
+    crc = hdc_crc32_update(0xFFFFFFFFUL, buf, (uint32_t)HEADER_FIELDS_BYTES);
     for (off = 0U; off < ci->length; off += n) {
         n = ci->length - off < (uint32_t)CHUNK_MAX ? ci->length - off : (uint32_t)CHUNK_MAX;
         rc = flash->ops->read(flash->ctx, l->base[slot] + l->span + off, buf, n);
         if (rc != HDC_FLASH_OK) {
             return rc;
         }
-        crc = crc32_update(crc, buf, n);
+        crc = hdc_crc32_update(crc, buf, n);
     }
     ci->valid = (~crc == ci->crc);
     return HDC_FLASH_OK;
@@ -181,7 +167,7 @@ static void header_bytes(uint8_t *h, uint32_t sequence, const uint8_t *payload, 
     put_u32le(&h[0], STORE_MAGIC);
     put_u32le(&h[4], sequence);
     put_u32le(&h[8], length);
-    put_u32le(&h[12], ~crc32_update(crc32_update(0xFFFFFFFFUL, h, (uint32_t)HEADER_FIELDS_BYTES),
+    put_u32le(&h[12], ~hdc_crc32_update(hdc_crc32_update(0xFFFFFFFFUL, h, (uint32_t)HEADER_FIELDS_BYTES),
                                     payload, length));
 }
 

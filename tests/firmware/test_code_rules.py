@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import re
 import subprocess
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
+
+from .call_graph import call_edges, cycles
 
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
@@ -36,37 +37,19 @@ def test_there_is_portable_firmware_to_check() -> None:
     assert {"controller.c", "sliding_mode.c", "deadbeat_force.c"} <= names
 
 
+def test_the_cycle_check_finds_recursion() -> None:
+    """The checker both rule tests use can fail: direct, mutual and a clean graph."""
+    ci = ('edge: { sourcename: "a" targetname: "b" }\nedge: { sourcename: "b" targetname: "a" }\n'
+          'edge: { sourcename: "c" targetname: "c" }\nedge: { sourcename: "d" targetname: "a" }')
+    found = cycles(call_edges([ci]))
+    assert ["a", "b", "a"] in found and ["c", "c"] in found and len(found) == 2
+    assert cycles(call_edges(['edge: { sourcename: "x" targetname: "y" }'])) == []
+
+
 def test_no_recursion_in_the_call_graph(objects) -> None:
-    edges: dict[str, set[str]] = defaultdict(set)
-    pat = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
-    for _, _, ci in objects:
-        for src, dst in pat.findall(ci.read_text()):
-            # static functions are named file:function; extern ones by their name alone
-            edges[src].add(dst)
-    # iterative DFS with colours: grey on the stack, black done
-    colour: dict[str, int] = {}
-    cycles = []
-    for root in list(edges):
-        if colour.get(root):
-            continue
-        stack = [(root, iter(sorted(edges[root])))]
-        colour[root] = 1
-        path = [root]
-        while stack:
-            node, it = stack[-1]
-            nxt = next(it, None)
-            if nxt is None:
-                colour[node] = 2
-                stack.pop()
-                path.pop()
-                continue
-            if colour.get(nxt) == 1:
-                cycles.append(path[path.index(nxt):] + [nxt])
-            elif not colour.get(nxt):
-                colour[nxt] = 1
-                path.append(nxt)
-                stack.append((nxt, iter(sorted(edges.get(nxt, ())))))
-    assert not cycles, f"recursion in firmware: {cycles}"
+    edges = call_edges(ci.read_text() for _, _, ci in objects)
+    found = cycles(edges)
+    assert not found, f"recursion in firmware: {found}"
     assert sum(len(v) for v in edges.values()) > 50   # the graph was really read
 
 

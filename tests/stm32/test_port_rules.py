@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import re
 import subprocess
-from collections import defaultdict
 from pathlib import Path
+
+from tests.firmware.call_graph import call_edges, cycles
 
 from .g4_fake import INCLUDES, PORT, WARN
 
@@ -19,35 +20,18 @@ def test_the_port_has_its_parts() -> None:
 
 
 def test_host_compiler_warning_free_and_no_recursion(tmp_path: Path) -> None:
-    edges: dict[str, set[str]] = defaultdict(set)
-    pat = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+    texts = []
     for src in SOURCES:
         # -S: the Cortex-M inline assembly of startup.c/board.c is never assembled here
         proc = subprocess.run(["gcc", *WARN, "-O1", "-fcallgraph-info", *INCLUDES, "-S", str(src),
                                "-o", str(tmp_path / (src.stem + ".s"))], cwd=tmp_path,
                               capture_output=True, text=True)
         assert proc.returncode == 0 and proc.stderr == "", proc.stderr
-        for a, b in pat.findall((tmp_path / (src.stem + ".ci")).read_text()):
-            edges[a].add(b)
+        texts.append((tmp_path / (src.stem + ".ci")).read_text())
+    edges = call_edges(texts)
     assert sum(len(v) for v in edges.values()) > 30
-    # a cycle in the graph is recursion: iterative DFS, grey = on the current path
-    colour: dict[str, int] = {}
-    for root in list(edges):
-        if colour.get(root):
-            continue
-        stack = [(root, iter(sorted(edges[root])))]
-        colour[root] = 1
-        while stack:
-            node, it = stack[-1]
-            nxt = next(it, None)
-            if nxt is None:
-                colour[node] = 2
-                stack.pop()
-                continue
-            assert colour.get(nxt) != 1, f"recursion through {nxt}"
-            if not colour.get(nxt):
-                colour[nxt] = 1
-                stack.append((nxt, iter(sorted(edges.get(nxt, ())))))
+    found = cycles(edges)
+    assert not found, f"recursion in the port: {found}"
 
 
 def test_no_dynamic_allocation() -> None:

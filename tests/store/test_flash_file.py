@@ -49,7 +49,8 @@ def flib(tmp_path_factory: pytest.TempPathFactory) -> FileLib:
     out = tmp_path_factory.mktemp("flash_file")
     so = out / "libhdc_flash_file.so"
     subprocess.run(["gcc", *WARN, "-O2", "-fPIC", "-shared", f"-I{STORE}", f"-I{LINUX}",
-                    str(LINUX / "flash_file.c"), str(STORE / "param_store.c"), "-o", str(so)],
+                    str(LINUX / "flash_file.c"), str(STORE / "param_store.c"), str(STORE / "crc32.c"),
+                    "-o", str(so)],
                    check=True)
     api = out / "api.h"
     api.write_text('#include "flash.h"\n#include "param_store.h"\n#include "flash_file.h"\n')

@@ -4,22 +4,9 @@
 #include <stdio.h>
 #include <string.h>
 
-static const char MAGIC[8] = {'H', 'D', 'C', 'C', 'F', 'G', '1', '\0'};
+#include "crc32.h" /* the store's CRC-32, as zlib.crc32 on the host */
 
-/* CRC-32 (IEEE 802.3, as zlib.crc32 on the host) */
-static uint32_t crc32_ieee(const uint8_t *p, size_t n)
-{
-    uint32_t crc = 0xFFFFFFFFUL;
-    size_t i;
-    unsigned b;
-    for (i = 0U; i < n; ++i) {
-        crc ^= p[i];
-        for (b = 0U; b < 8U; ++b) {
-            crc = (crc >> 1) ^ (0xEDB88320UL & (0U - (crc & 1U)));
-        }
-    }
-    return ~crc;
-}
+static const char MAGIC[8] = {'H', 'D', 'C', 'C', 'F', 'G', '1', '\0'};
 
 int hdc_config_file_load(const char *path, hdc_config *cfg)
 {
@@ -54,7 +41,7 @@ int hdc_config_file_load(const char *path, hdc_config *cfg)
     }
     extra = fgetc(f);
     fclose(f);
-    if (extra != EOF || crc32_ieee((const uint8_t *)cfg, sizeof *cfg) != crc) {
+    if (extra != EOF || hdc_crc32((const uint8_t *)cfg, (uint32_t)sizeof *cfg) != crc) {
         fprintf(stderr, "hdc-drive: '%s' is corrupted (CRC or length)\n", path);
         return -1;
     }
