@@ -76,10 +76,11 @@ class InProcessDrive:
         for i in range(8):
             rx.data[i] = data[i] if i < len(data) else 0
         out = []
+        timed = self.report_tick_time and msg.arbitration_id == SYNC_ID  # the joint tick
         with self.lock:
-            t0 = time.perf_counter_ns()
+            t0 = time.perf_counter_ns() if timed else 0
             lib.hdc_drive_receive(self.drive, rx)
-            if self.report_tick_time and rx.id == SYNC_ID:   # with the cffi call: an upper bound
+            if timed:   # with the cffi call: an upper bound of the C tick
                 lib.hdc_drive_report_tick_time(self.drive, min(time.perf_counter_ns() - t0,
                                                                0xFFFFFFFF))
             while lib.hdc_drive_pop_tx(self.drive, self._tx):

@@ -61,7 +61,9 @@ class Console(cmd.Cmd):
     intro = ""
     prompt = "hdcon> "
 
-    def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO = sys.stdout) -> None:
+    def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO = sys.stdout,
+                 loaded: Any = None) -> None:
+        """scenario: the task file (`run`'s default); loaded: it already read, if the caller has."""
         super().__init__(stdout=stdout)
         self.conn = conn
         self.client = DriveClient(conn.bus)
@@ -75,7 +77,8 @@ class Console(cmd.Cmd):
         self.failed = False
         self.unsaved = False           # a parameter changed since the last save
         from hil.scenario import load_scenario
-        self.scenario = load_scenario(scenario)
+        self.scenario = loaded if loaded is not None else load_scenario(scenario)
+        self.geometry = _geometry(self.scenario)   # what turns joint frames into F.n and v.t
 
     # ------------------------------------------------------------ plumbing
     def say(self, text: str = "") -> None:
@@ -222,7 +225,7 @@ class Console(cmd.Cmd):
             raise UsageError(f"no parameter matches {pattern!r}; groups: "
                              f"{', '.join(sorted({p.group for p in all_params()}))}; or "
                              "live, locked, changed")
-        values = {p: self.client.read(p) for p in rows}     # all read before printing
+        values = self.client.read_many(rows)     # all read before printing
         if pattern == "changed":
             rows = [p for p in rows if values[p] != p.default]
             if not rows:
@@ -321,7 +324,7 @@ class Console(cmd.Cmd):
         args = _args(line)
         if len(args) != 1:
             raise UsageError("dump FILE   (e.g. dump tuned.toml)")
-        values = {p: self.client.read(p) for p in all_params() if not p.read_only}
+        values = self.client.read_many(p for p in all_params() if not p.read_only)
         write_dump(Path(args[0]), values, self.conn.description)
         changed = sum(1 for p, v in values.items() if v != p.default)
         self.say(f"dumped {len(values)} parameters ({changed} not at their default) -> {args[0]}")
@@ -336,7 +339,7 @@ class Console(cmd.Cmd):
         pairs, warnings = read_dump(Path(args[0]))
         for w in warnings:
             self.say(f"note: {w}")
-        have = {p: self.client.read(p) for p, _ in pairs}
+        have = self.client.read_many(p for p, _ in pairs)
         todo = [(p, v) for p, v in pairs if have[p] != v]
         locked = [p.name for p, _ in todo if not p.live]
         state = self.client.state()
@@ -354,7 +357,7 @@ class Console(cmd.Cmd):
     # ------------------------------------------------------------ live views
     def _tracker(self) -> Any:
         from .monitor_view import TelemetryTracker
-        tracker = TelemetryTracker(surface=self.scenario.surface)
+        tracker = TelemetryTracker(**self.geometry)
 
         def feed(msg: can.Message, rx: object) -> None:
             from .protocol import FrameRejected, Received
@@ -484,9 +487,9 @@ class Console(cmd.Cmd):
         if not args:
             raise UsageError("plotlog LOG [PNG]")
         log = read_bus_log(args[0]).aligned_to_running()     # times in task time
-        self.say(render_summary(summarize(log, surface=self.scenario.surface)))
+        self.say(render_summary(summarize(log, **self.geometry)))
         png = Path(args[1]) if len(args) > 1 else Path(args[0]).with_suffix(".png")
-        self.say(f"plot: {plot_run(log, png, surface=self.scenario.surface)}")
+        self.say(f"plot: {plot_run(log, png, **self.geometry)}")
 
     def complete_plotlog(self, text: str, *_: Any) -> list[str]:
         return _files(text)
@@ -502,11 +505,11 @@ class Console(cmd.Cmd):
         a = read_bus_log(args[0]).aligned_to_running()      # both in task time
         b = read_bus_log(args[1]).aligned_to_running()
         labels = (Path(args[0]).stem, Path(args[1]).stem)
-        self.say(compare(summarize(a, surface=self.scenario.surface),
-                         summarize(b, surface=self.scenario.surface), labels=labels))
+        self.say(compare(summarize(a, **self.geometry),
+                         summarize(b, **self.geometry), labels=labels))
         png = Path(args[2]) if len(args) > 2 else Path(args[0]).with_name(
             f"compare_{labels[0]}_{labels[1]}.png")
-        self.say(f"plot: {plot_compare(a, b, png, labels=labels, surface=self.scenario.surface)}")
+        self.say(f"plot: {plot_compare(a, b, png, labels=labels, **self.geometry)}")
 
     def complete_compare(self, text: str, *_: Any) -> list[str]:
         return _files(text)
@@ -608,7 +611,7 @@ class Console(cmd.Cmd):
                     logger.on_message_received(msg)
             self.say(f"  frames recorded in {self._task_record}")
         log = decode_messages(result.messages, source=str(runner.path))
-        self.say(render_summary(summarize(log, surface=runner.scenario.surface)))
+        self.say(render_summary(summarize(log, **_geometry(runner.scenario))))
         if not result.completed:
             self.failed = True
 
@@ -689,6 +692,13 @@ class Console(cmd.Cmd):
         self.client.close()
 
 
+def _geometry(scenario: Any) -> dict[str, Any]:
+    """The task's surface and link lengths, for the views that derive F.n and v.t (the
+    summaries, plots and the monitor), so another arm's task file is read with its own arm."""
+    from .run_summary import Arm
+    return {"surface": scenario.surface, "arm": Arm(scenario.arm.l1, scenario.arm.l2)}
+
+
 def _files(text: str) -> list[str]:
     base = Path(text).parent if text else Path(".")
     try:
@@ -746,7 +756,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from hil.scenario import ScenarioError
+    from hil.scenario import ScenarioError, load_scenario
     args = parser().parse_args(argv)
     if args.interface == LOOPBACK and args.channel is not None:
         # tuning a simulation while believing it is vcan0 is the worst mistake to allow
@@ -760,20 +770,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.interface == "socketcan" and args.channel is None:
         args.channel = "vcan0"
     try:
+        scenario = load_scenario(args.scenario)   # a bad task file fails before a bus is opened
+    except (ScenarioError, OSError) as e:
+        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
+        return 2
+    try:
         conn = open_connection(args.interface, args.channel, bitrate=args.bitrate,
                                scenario=args.scenario, store=args.store, speed=args.speed)
     except ConnectionProblem as e:
         print(f"hdcon: {e}", file=sys.stderr)
         return 2
-    except (ScenarioError, OSError) as e:
-        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
-        return 2
-    try:
-        console = Console(conn, args.scenario)
-    except (ScenarioError, OSError) as e:
-        conn.close()
-        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
-        return 2
+    console = Console(conn, args.scenario, loaded=scenario)
     try:
         ok = console.connect()
         if args.command:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import can
@@ -277,9 +277,9 @@ class DriveClient:
                              f"0x{ours:04X}: use a console from the same release as the firmware")
         return theirs
 
-    def read_all(self) -> dict[str, float]:
-        from .parameters import all_params
-        return {p.name: self.read(p) for p in all_params()}
+    def read_many(self, specs: Iterable[ParamSpec]) -> dict[ParamSpec, float]:
+        """Each parameter's value, in the order given (one request each)."""
+        return {p: self.read(p) for p in specs}
 
     # ------------------------------------------------------------ trace
     def _trace_request(self, name: str, signals: dict[str, object]) -> dict[str, float]:

@@ -121,19 +121,24 @@ def _param(entry: dict, where: str) -> ParamSpec:
                      ctype=entry.get("ctype"), choices=choices)
 
 
+def _no_duplicates(path: Path, what: str, items: list, attrs: tuple[str, ...]) -> None:
+    """Each of attrs unique over items, or TableError naming the value used twice."""
+    for attr in attrs:
+        seen: set = set()
+        for item in items:
+            key = getattr(item, attr)
+            if key in seen:
+                raise TableError(f"{path.name}: {what} {attr} {key!r} is used twice")
+            seen.add(key)
+
+
 @lru_cache(maxsize=None)
 def load_parameters(path: Path = PARAMETERS_PATH) -> tuple[ParamSpec, ...]:
     """Every parameter, sorted by id; raises TableError on a malformed table."""
     with open(path, "rb") as f:
         entries = tomllib.load(f).get("param", [])
     params = [_param(e, f"{path.name} entry {i + 1}") for i, e in enumerate(entries)]
-    for attr in ("id", "name"):
-        seen: set = set()
-        for p in params:
-            key = getattr(p, attr)
-            if key in seen:
-                raise TableError(f"{path.name}: {attr} {key!r} is used twice")
-            seen.add(key)
+    _no_duplicates(path, "parameter", params, ("id", "name"))
     return tuple(sorted(params, key=lambda p: p.id))
 
 
@@ -145,8 +150,7 @@ def load_trace_signals(path: Path = TRACE_PATH) -> tuple[TraceSignal, ...]:
                                 str(e.get("description", ""))) for i, e in enumerate(entries))
     if len(signals) > MAX_TRACE_SIGNALS:
         raise TableError(f"{path.name}: {len(signals)} signals, the drive takes {MAX_TRACE_SIGNALS}")
-    if len({s.name for s in signals}) != len(signals):
-        raise TableError(f"{path.name}: a signal name is used twice")
+    _no_duplicates(path, "signal", list(signals), ("name",))
     return signals
 
 
@@ -181,10 +185,7 @@ def load_faults(path: Path = FAULTS_PATH) -> tuple[FaultSpec, ...]:
         if not fault.name.isidentifier() or fault.name != fault.name.upper():
             raise TableError(f"{where}: name {fault.name!r} must be an UPPER_CASE identifier")
         faults.append(fault)
-    for attr in ("bit", "name"):
-        values = [getattr(f, attr) for f in faults]
-        if len(set(values)) != len(values):
-            raise TableError(f"{path.name}: a fault {attr} is used twice")
+    _no_duplicates(path, "fault", faults, ("bit", "name"))
     return tuple(sorted(faults, key=lambda f: f.bit))
 
 
