@@ -63,6 +63,7 @@ class PlantNode:
         self.speed = speed
         self.reply_timeout_s = reply_timeout_s
         self.proto = Protocol()
+        self._torque_id = self.proto.message("TORQUE_CMD").frame_id
         self.tj = scenario.controller.joint_period
         self.ratio = scenario.controller.joint_ratio
         self.plant = ContactPlant.from_scenario(scenario)
@@ -96,7 +97,7 @@ class PlantNode:
             msg = self.bus.recv(timeout=remaining)
             if msg is None:
                 return None
-            if msg.arbitration_id != self.proto.message("TORQUE_CMD").frame_id:
+            if msg.arbitration_id != self._torque_id:
                 continue  # the host's and the drive's other frames are not the plant's business
             try:
                 rx = self.proto.decode(msg)

@@ -36,7 +36,6 @@ HOST_SETPOINT_AGE_CYCLES = 250.0
 
 @dataclass
 class TaskRun:
-    changed: list[tuple[str, str, str]] = field(default_factory=list)  # name, old, new
     messages: list[can.Message] = field(default_factory=list)
     completed: bool = False
     stop_reason: str = ""
