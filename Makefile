@@ -83,20 +83,20 @@ test: native venv check-no-malloc
 # The main job: the paper's Section 5 HIL scenario (loopback: firmware in-process over CAN
 # frames on a python-can virtual bus; no special kernel). Outputs in out/paper/.
 demo: native venv
-	$(VPY) -m hil.paper --out out/paper
+	$(VPY) -m hil.experiments.paper --out out/paper
 
 # The paper task over real virtual CAN: the firmware as its own process (hdc-drive) on
 # vcan0, the bench on python-can's socketcan, candump -l beside them; then the vcan test
-# suite. Where this kernel has no vcan it all runs inside a VM (hil/vm.py). The host's
+# suite. Where this kernel has no vcan it all runs inside a VM (hil/bench/vm.py). The host's
 # loopback metrics go in first, for the cross-environment comparison. Outputs: out/vcan/.
 hil-vcan: native venv vm-deps
-	$(VPY) -m hil.paper --out out/vcan/host-loopback
-	HDC_HOST_METRICS=out/vcan/host-loopback/metrics.json $(VPY) -m hil.vcan --out out/vcan --pytest
+	$(VPY) -m hil.experiments.paper --out out/vcan/host-loopback
+	HDC_HOST_METRICS=out/vcan/host-loopback/metrics.json $(VPY) -m hil.bench.vcan --out out/vcan --pytest
 
 # What the VM needs, from Debian, when this kernel has no vcan (installed if we are root).
 VM_PACKAGES := qemu-system-x86 linux-image-amd64 busybox-static can-utils
 vm-deps:
-	@if $(VPY) -c 'import sys; from hil.vcan import socketcan_available; sys.exit(0 if socketcan_available("vcan0") else 1)'; then \
+	@if $(VPY) -c 'import sys; from hil.bench.vcan import socketcan_available; sys.exit(0 if socketcan_available("vcan0") else 1)'; then \
 	    command -v candump >/dev/null || { echo "install can-utils (apt-get install can-utils)"; exit 1; }; \
 	elif command -v qemu-system-x86_64 >/dev/null && command -v busybox >/dev/null \
 	     && command -v candump >/dev/null && ls /boot/vmlinuz-* >/dev/null 2>&1; then :; \
@@ -108,11 +108,11 @@ vm-deps:
 
 # The dead-beat task on plants unlike the nominal model (masses +-30 %, 2 kg payload).
 robustness: native venv
-	$(VPY) -m hil.robustness
+	$(VPY) -m hil.experiments.robustness
 
 # Speed figures, side by side in one run (printed, never asserted).
 bench: native venv $(NATIVE)/core_bench
-	$(VPY) -m hil.benchmark
+	$(VPY) -m hil.experiments.benchmark
 
 $(NATIVE)/core_bench: firmware/ports/native/core_bench.c $(CORE_SRCS) $(FW_HDRS) | $(NATIVE)
 	$(CC) $(WARN) $(FPFLAGS) -O2 $(INCLUDES) firmware/ports/native/core_bench.c $(CORE_SRCS) -o $@ -lm

@@ -1,6 +1,6 @@
-"""Hardware-in-the-loop plant: the two-link arm, tip force sensor and surface of the paper's Fig. 5.
+"""The hardware-in-the-loop bench: the emulated arm, force sensor and surface (hil.plant), the
+runners that put them and a drive on one CAN bus (hil.bench), the experiments run on it
+(hil.experiments), and the scenario files that configure all three (hil.scenario).
 
-Modules: arm_dynamics (2R kinematics and rigid-body dynamics), surface (circle/line geometry),
-contact_plant (arm + sensor DOF + unilateral contact with friction, fixed-step integration),
-sensor_imperfections (encoder/force-sensor non-idealities), scenario (TOML scenario loader).
-"""
+hil imports the wire from protocol, never from host: host (console, drive client) may start a
+bench, the bench never needs the console."""

@@ -20,10 +20,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hil.arm_dynamics import ArmParams, Elbow, inverse_kinematics
-from hil.contact_plant import FrictionParams, SensorParams
-from hil.sensor_imperfections import ImperfectionParams
-from hil.surface import CircleSurface, LineSurface, SurfaceBase
+from hil.plant.arm_dynamics import ArmParams, Elbow, inverse_kinematics
+from hil.plant.contact_plant import FrictionParams, SensorParams
+from hil.plant.sensor_imperfections import ImperfectionParams
+from hil.plant.surface import CircleSurface, LineSurface, SurfaceBase
 
 __all__ = [
     "ScenarioError",

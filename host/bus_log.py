@@ -4,7 +4,7 @@
     t, f_d = log.series("TASK_SETPOINT", "f_d")
     log.frames_by_message["TORQUE_CMD"], log.rejects_by_status, log.state_changes
 
-Every frame goes through host.protocol.Protocol.decode, so the E2E check (CRC, alive counter,
+Every frame goes through protocol.codec.Protocol.decode, so the E2E check (CRC, alive counter,
 length) is the same as live: a rejected frame is counted under its E2E status (a non-finite
 value under "NON_FINITE") and its signals are not used. Times are seconds since the first frame
 of the log (any frame, whatever its ID), taken from the frame timestamps as recorded.
@@ -12,7 +12,7 @@ of the log (any frame, whatever its ID), taken from the frame timestamps as reco
 Drive-state names come from the DBC's value table of ``drive_state`` and fault-bit names from
 protocol/faults.toml (which the drive's ``hdc_drive_fault`` enum is generated from).
 
-Bus load is the worst-case bit count of host.bus_budget.worst_case_bits (classic frame,
+Bus load is the worst-case bit count of protocol.bus_budget.worst_case_bits (classic frame,
 11-bit ID, worst-case stuffing, interframe space) summed over every data or remote frame in
 the log, over the bit rate of the DBC times the log's duration. Frames with 29-bit IDs are
 counted with the same rule (an under-estimate; hdc.dbc uses 11-bit IDs only); CAN FD and
@@ -31,9 +31,9 @@ import can
 import numpy as np
 from cantools.database.can import Database
 
-from host.bus_budget import worst_case_bits
-from host.parameter_table import FAULTS_PATH, load_faults
-from host.protocol import FrameRejected, Protocol, ProtocolError, load_database
+from protocol.bus_budget import worst_case_bits
+from protocol.parameter_table import FAULTS_PATH, load_faults
+from protocol.codec import FrameRejected, Protocol, ProtocolError, load_database
 
 DRIVE_NODE = "DRIVE"
 STATE_SIGNAL = "drive_state"

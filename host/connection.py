@@ -22,7 +22,7 @@ class ConnectionProblem(RuntimeError):
 class Connection:
     bus: can.BusABC
     description: str
-    bench: Any = None   # hil.loopback_bench.LoopbackBench for the loopback interface
+    bench: Any = None   # hil.bench.loopback.LoopbackBench for the loopback interface
 
     def close(self) -> None:
         try:
@@ -40,7 +40,7 @@ def open_connection(interface: str, channel: str | None, *, bitrate: int = 1_000
                     scenario: Path | None = None, store: Path | None = None,
                     speed: float = 1.0) -> Connection:
     if interface == LOOPBACK:
-        from hil.loopback_bench import LoopbackBench, StoreError
+        from hil.bench.loopback import LoopbackBench, StoreError
         from hil.scenario import DEFAULT_SCENARIO
         try:
             bench = LoopbackBench(scenario=scenario or DEFAULT_SCENARIO, store_path=store,

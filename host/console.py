@@ -25,7 +25,7 @@ import can
 
 from .connection import LOOPBACK, Connection, ConnectionProblem, interfaces, open_connection
 from .drive_client import DriveClient, DriveError
-from .parameter_table import load_trace_signals
+from protocol.parameter_table import load_trace_signals
 from .parameters import (ParamValueError, UnknownParameter, all_params, by_name, format_value,
                          names, parse_value, range_text)
 from .trace_capture import output_kind, parse_setup, parse_trigger, write_capture
@@ -148,7 +148,7 @@ class Console(cmd.Cmd):
 
     def _explain_faults(self, bits: int) -> None:
         """What each latched fault means and what to check before `clear` (protocol/faults.toml)."""
-        from .parameter_table import load_faults
+        from protocol.parameter_table import load_faults
         for fault in load_faults():
             if bits & fault.mask:
                 self.say(f"  {fault.name}: {fault.meaning}; check {fault.check}")
@@ -360,7 +360,7 @@ class Console(cmd.Cmd):
         tracker = TelemetryTracker(**self.geometry)
 
         def feed(msg: can.Message, rx: object) -> None:
-            from .protocol import FrameRejected, Received
+            from protocol.codec import FrameRejected, Received
             if isinstance(rx, Received):
                 tracker.feed(rx)
             elif isinstance(rx, FrameRejected):

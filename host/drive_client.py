@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import can
 import numpy as np
 
-from .parameter_table import ParamSpec, load_trace_signals, table_id
+from protocol.parameter_table import ParamSpec, load_trace_signals, table_id
 from .parameters import by_name, format_value, range_text
-from .protocol import E2EStatus, FrameRejected, Protocol, ProtocolError, Received, choices
+from protocol.codec import E2EStatus, FrameRejected, Protocol, ProtocolError, Received, choices
 
 FrameListener = Callable[[can.Message, "Received | FrameRejected | None"], None]
 

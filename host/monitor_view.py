@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from hil.surface import Surface
+from hil.plant.surface import Surface
 from host.bus_log import drive_state_names, fault_bit_names, fault_names, state_name
-from host.protocol import FrameRejected, Protocol, ProtocolError, Received, load_database
+from protocol.codec import FrameRejected, Protocol, ProtocolError, Received, load_database
 from host.run_summary import Arm, tip_kinematics
 from host.terminal_plot import sparkline
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from .parameter_table import ParamSpec, f32, load_parameters, table_id
+from protocol.parameter_table import ParamSpec, f32, load_parameters, table_id
 
 __all__ = ["ParamSpec", "ParamValueError", "UnknownParameter", "by_name", "by_id", "names",
            "parse_value", "format_value", "range_text", "table_id", "all_params"]

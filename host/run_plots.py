@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hil.surface import Surface  # noqa: E402
+from hil.plant.surface import Surface  # noqa: E402
 from host.bus_log import RunLog  # noqa: E402
 from host.run_summary import Arm, TaskSignals, task_signals  # noqa: E402
 

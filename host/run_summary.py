@@ -6,8 +6,8 @@ side-by-side comparison of two runs, rendered as aligned plain-text tables.
 
 What is measured. FORCE_MEAS carries the force in the base frame. Without a surface the
 measured force is |F| = hypot(fx, fy) and the measured velocity the tip speed |v|, compared
-with |v_d|. With a surface (anything with hil.surface.Surface's ``local(px, py) -> (phi, nx,
-ny, k)``, e.g. hil.surface.CircleSurface) the force is its normal component F.n and the
+with |v_d|. With a surface (anything with hil.plant.surface.Surface's ``local(px, py) -> (phi, nx,
+ny, k)``, e.g. hil.plant.surface.CircleSurface) the force is its normal component F.n and the
 velocity its tangential component v.t, t = (-n_y, n_x), at the tip, compared with the signed
 v_d, as the bench measures them. The tip comes from the joint measurements through the 2R
 forward kinematics (link lengths Arm.l1, Arm.l2, 0.5 m each by default), with JOINT2_MEAS
@@ -17,7 +17,7 @@ Sampling. The figures are taken at the task sampling instants: the FORCE_MEAS ti
 Set-points, joint values and velocities are taken from the frame nearest in time (the bench sends a cycle's
 FORCE_MEAS, TASK_SETPOINT and joint frames 20 us apart). A segment starts at the first sample
 whose f_d or v_d differs from the previous one by more than half its DBC resolution; its
-overshoot and settling (in samples of Ts) are hil.metrics' step figures for the quantity that
+overshoot and settling (in samples of Ts) are hil.experiments.metrics' step figures for the quantity that
 stepped, with a band of ``band_fraction`` of the step (10 %, as the bench's 1 N for 10 N and
 0.02 m/s for 0.2 m/s) unless an absolute band is given. The first segment has no step.
 """
@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.metrics import step_response  # the bench's overshoot / settling rule, reused
-from hil.surface import Surface
+from hil.experiments.metrics import step_response  # the bench's overshoot / settling rule, reused
+from hil.plant.surface import Surface
 from host.bus_log import RunLog
 
 __all__ = ["Arm", "TaskSignals", "Segment", "RunSummary", "tip_kinematics", "task_signals",
@@ -48,7 +48,7 @@ class Arm:
 def tip_kinematics(q1: np.ndarray, q2: np.ndarray, dq1: np.ndarray, dq2: np.ndarray,
                    arm: Arm = Arm()) -> tuple[np.ndarray, np.ndarray]:
     """Tip position p(q) and velocity J(q) dq of the 2R arm, vectorised: two (n, 2) arrays
-    (the same formulas as hil.arm_dynamics.forward_kinematics and jacobian)."""
+    (the same formulas as hil.plant.arm_dynamics.forward_kinematics and jacobian)."""
     q1, q2, dq1, dq2 = (np.asarray(a, dtype=float) for a in (q1, q2, dq1, dq2))
     c1, s1 = np.cos(q1), np.sin(q1)
     c12, s12 = np.cos(q1 + q2), np.sin(q1 + q2)
@@ -239,7 +239,7 @@ def _peak(x: np.ndarray) -> float | None:
 
 def _half_lsb(signal: str) -> float:
     """Half the DBC resolution of a TASK_SETPOINT signal: a smaller change is not a step."""
-    from host.protocol import load_database
+    from protocol.codec import load_database
     try:
         sig = load_database().get_message_by_name("TASK_SETPOINT").get_signal_by_name(signal)
         return 0.5 * float(sig.scale)

@@ -1,7 +1,7 @@
 """Run a task file (a hil scenario TOML: surface, task profile, controller section) on a drive
 from the host: what the console's `run` does.
 
-1. The task's configuration becomes parameter values (hil.bench_config maps the scenario onto
+1. The task's configuration becomes parameter values (hil.bench.firmware_config maps the scenario onto
    the firmware's hdc_config exactly as the bench does; the generated accessors read every
    parameter off it), and the ones that differ from the drive's are written (drive IDLE).
 2. ARM, then START; the drive becomes RUNNING on a task cycle k0, which is t = 0.
@@ -20,12 +20,12 @@ from pathlib import Path
 
 import can
 
-from hil.bench import SYNC_MODULUS
+from hil.bench.lockstep import SYNC_MODULUS
 
 from .drive_client import DriveClient, DriveError
-from .parameter_table import ParamSpec
+from protocol.parameter_table import ParamSpec
 from .parameters import all_params, by_id, by_name, format_value
-from .protocol import Received
+from protocol.codec import Received
 
 # The console is a desktop program, not a real-time host: under load its set-points can come
 # late by tens of milliseconds (measured: a trace download beside a VM made the drive's
@@ -46,7 +46,7 @@ class TaskRun:
 def task_parameters(scenario_path: Path) -> dict[int, float]:
     """The drive parameter values a task file asks for (writable parameters only)."""
     import drivecore
-    from hil.bench_config import RunVariant, firmware_config
+    from hil.bench.firmware_config import RunVariant, firmware_config
     from hil.scenario import load_scenario
     fw = drivecore.load("f32")
     cfg = firmware_config(fw, load_scenario(scenario_path), RunVariant("task"))

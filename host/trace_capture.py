@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .parameter_table import load_trace_signals
+from protocol.parameter_table import load_trace_signals
 
 MAX_CHANNELS = 4
 DECIMATION = (1, 1000)          # TRACE_CONFIG.decimation

@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from host.protocol import DBC_PATH, e2e_config, load_database  # noqa: E402
+from protocol.codec import DBC_PATH, e2e_config, load_database  # noqa: E402
 
 DATABASE_NAME = "hdc_can"
 DEFAULT_OUT = REPO / "firmware" / "protocol" / "generated"

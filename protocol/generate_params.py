@@ -19,7 +19,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from host.parameter_table import (ParamSpec, load_faults, load_parameters,  # noqa: E402
+from protocol.parameter_table import (ParamSpec, load_faults, load_parameters,  # noqa: E402
                                   load_trace_signals, table_id)
 
 DEFAULT_OUT = REPO / "firmware" / "drive" / "generated"

@@ -4,7 +4,7 @@
   loopback  the firmware in-process on a python-can virtual bus (default; runs anywhere)
   vcan      hdc-drive as its own process on SocketCAN --channel (default vcan0; `make hil-vcan`)
   can       a real drive on a real adapter: --can-interface/--can-channel (python-can names)
-In every case the emulated arm (hil.bench_node) is the plant on the same bus."""
+In every case the emulated arm (hil.bench.plant_node) is the plant on the same bus."""
 from __future__ import annotations
 
 import pytest

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from hil.arm_golden import CONFIG_NAMES
+from hil.experiments.arm_golden import CONFIG_NAMES
 
 from .qemu_tools import QEMU_RUN
 

@@ -1,10 +1,10 @@
 """The control core on a Cortex-M4F (QEMU mps2-an386) gives the native float32 build's bits.
 
 The image (firmware/ports/mps2_an386, built by its port.mk) replays the golden inputs of
-hil/arm_golden.py (the paper task recorded natively in closed loop, plus ticks that take the
+hil/experiments/arm_golden.py (the paper task recorded natively in closed loop, plus ticks that take the
 hold, NaN/inf, saturation and damped-inverse paths) through five configurations and prints
 every output as IEEE bits, with the TORQUE_CMD frame the generated packer and E2E profile 2
-make of it. hil.arm_golden.replay runs the same inputs through the native library. The
+make of it. hil.experiments.arm_golden.replay runs the same inputs through the native library. The
 expectation is bit identity, not a tolerance: the core avoids libm except sqrtf (correctly
 rounded on both), has its own sin/cos, and -ffp-contract=off keeps the M4F's VFMA out, so
 both sides execute the same IEEE single-precision operations in the same order.
@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import drivecore
-from hil import arm_golden
-from hil.arm_golden import GoldenInputs, TickOutput
+from hil.experiments import arm_golden
+from hil.experiments.arm_golden import GoldenInputs, TickOutput
 
 from .qemu_tools import QEMU_RUN
 

@@ -6,11 +6,11 @@ import can
 import numpy as np
 
 import drivecore
-from hil.bench import Bench, BenchTiming
-from hil.bench_config import firmware_config
-from hil.bench_loopback import InProcessDrive
-from hil.paper import VARIANTS, run_loopback
-from hil.records import save_bus_log
+from hil.bench.lockstep import Bench, BenchTiming
+from hil.bench.firmware_config import firmware_config
+from hil.bench.in_process_drive import InProcessDrive
+from hil.experiments.paper import VARIANTS, run_loopback
+from hil.experiments.records import save_bus_log
 from hil.scenario import load_scenario
 
 

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hil.paper import VARIANTS, run_loopback
+from hil.experiments.paper import VARIANTS, run_loopback
 from hil.scenario import load_scenario
 
 # Stated bounds (README, "Decoupling"): a 10 N force step moves the tangential velocity by

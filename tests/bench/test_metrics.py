@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.bench import LoggedFrame, RunRecord
-from hil.metrics import run_metrics
+from hil.bench.lockstep import LoggedFrame, RunRecord
+from hil.experiments.metrics import run_metrics
 
 TJ, TS = 1e-3, 1e-2
 

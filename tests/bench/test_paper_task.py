@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.metrics import run_metrics
-from hil.paper import VARIANTS, run_loopback
-from hil.robustness import plant_cases
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, run_loopback
+from hil.experiments.robustness import plant_cases
 from hil.scenario import load_scenario
 
 

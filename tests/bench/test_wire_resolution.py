@@ -2,9 +2,9 @@
 frames and with exact floats, gives the same task to within the signals' LSBs' effect."""
 import numpy as np
 
-from hil.paper import VARIANTS, run_loopback
+from hil.experiments.paper import VARIANTS, run_loopback
 from hil.scenario import load_scenario
-from hil.wire_resolution import run_direct
+from hil.experiments.wire_resolution import run_direct
 
 
 def test_can_frames_change_the_paper_task_by_no_more_than_their_resolution():

@@ -1,5 +1,5 @@
 """A drive (firmware/drive) on the bench's side of a function call: frames in, frames out,
-encoded and checked with host.protocol, so both ends of the protocol are the product's."""
+encoded and checked with protocol.codec, so both ends of the protocol are the product's."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,10 +9,10 @@ import can
 import pytest
 
 import drivecore
-from hil.bench_config import RunVariant, firmware_config, start_configuration
-from hil.bench_loopback import InProcessDrive
+from hil.bench.firmware_config import RunVariant, firmware_config, start_configuration
+from hil.bench.in_process_drive import InProcessDrive
 from hil.scenario import load_scenario
-from host.protocol import Protocol
+from protocol.codec import Protocol
 
 
 class _NoBus:

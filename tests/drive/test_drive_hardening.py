@@ -3,9 +3,9 @@ broke it, and the safe behaviour it must have now."""
 from __future__ import annotations
 
 import drivecore
-from hil.bench_config import RunVariant, firmware_config
+from hil.bench.firmware_config import RunVariant, firmware_config
 from hil.scenario import load_scenario
-from host.protocol import Protocol
+from protocol.codec import Protocol
 
 
 def _param(harness, op: str, param_id: int = 0, value: float = 0.0):

@@ -10,9 +10,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hil.arm_dynamics import ArmParams
-from hil.contact_plant import SensorParams
-from hil.surface import CircleSurface, LineSurface
+from hil.plant.arm_dynamics import ArmParams
+from hil.plant.contact_plant import SensorParams
+from hil.plant.surface import CircleSurface, LineSurface
 
 EPS_CS = 1e-30
 
@@ -33,7 +33,7 @@ def arm_points(arm: ArmParams, q):
 
 
 def surface_normal(surface, p):
-    """Unit normal field (complex-capable), written from the geometry, not hil.surface."""
+    """Unit normal field (complex-capable), written from the geometry, not hil.plant.surface."""
     if isinstance(surface, CircleSurface):
         d = p - np.array(surface.centre)
         r = np.sqrt(d[0] * d[0] + d[1] * d[1])

@@ -4,15 +4,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import ArmParams
-from hil.contact_plant import (
+from hil.plant.arm_dynamics import ArmParams
+from hil.plant.contact_plant import (
     ContactPlant,
     FrictionParams,
     PlantState,
     SensorParams,
     initial_state_on_surface,
 )
-from hil.surface import CircleSurface
+from hil.plant.surface import CircleSurface
 
 
 @pytest.fixture

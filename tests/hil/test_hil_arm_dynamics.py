@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import (
+from hil.plant.arm_dynamics import (
     ArmParams,
     elbow_position,
     forward_dynamics,

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import gravity_torque, jacobian
-from hil.contact_plant import ContactPlant, FrictionParams, initial_state_on_surface
-from hil.surface import CircleSurface, LineSurface
+from hil.plant.arm_dynamics import gravity_torque, jacobian
+from hil.plant.contact_plant import ContactPlant, FrictionParams, initial_state_on_surface
+from hil.plant.surface import CircleSurface, LineSurface
 
 
 def _task_frame(plant: ContactPlant):

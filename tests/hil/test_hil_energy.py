@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import ArmParams, jacobian
-from hil.contact_plant import (
+from hil.plant.arm_dynamics import ArmParams, jacobian
+from hil.plant.contact_plant import (
     ContactPlant,
     FrictionParams,
     PlantState,
@@ -19,7 +19,7 @@ from hil.contact_plant import (
     initial_state_on_surface,
     plant_dynamics,
 )
-from hil.surface import CircleSurface
+from hil.plant.surface import CircleSurface
 
 NO_FRICTION = FrictionParams(coefficient=0.0)
 UNDAMPED_SENSOR = SensorParams(mass=0.025, stiffness=1e4, damping=0.0)

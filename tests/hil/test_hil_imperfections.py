@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from hil.contact_plant import ContactPlant
-from hil.sensor_imperfections import ImperfectionParams, SensorImperfections
+from hil.plant.contact_plant import ContactPlant
+from hil.plant.sensor_imperfections import ImperfectionParams, SensorImperfections
 
 
 def test_ideal_by_default(plant):

@@ -4,10 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import forward_kinematics, gravity_torque, jacobian
-from hil.contact_plant import ContactPlant
+from hil.plant.arm_dynamics import forward_kinematics, gravity_torque, jacobian
+from hil.plant.contact_plant import ContactPlant
 from hil.scenario import load_scenario
-from hil.sensor_imperfections import ImperfectionParams
+from hil.plant.sensor_imperfections import ImperfectionParams
 
 
 def _profile(plant: ContactPlant):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import ArmParams, forward_kinematics, gravity_torque, jacobian
-from hil.contact_plant import (
+from hil.plant.arm_dynamics import ArmParams, forward_kinematics, gravity_torque, jacobian
+from hil.plant.contact_plant import (
     ContactPlant,
     FrictionParams,
     PlantState,
@@ -14,7 +14,7 @@ from hil.contact_plant import (
     sensor_kinematics,
     total_energy,
 )
-from hil.surface import CircleSurface, LineSurface
+from hil.plant.surface import CircleSurface, LineSurface
 
 from ._hil_reference import lagrange, plant_kinetic, plant_potential, sensor_point
 

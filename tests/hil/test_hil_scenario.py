@@ -7,10 +7,10 @@ import tomllib
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import ArmParams
-from hil.contact_plant import ContactPlant
+from hil.plant.arm_dynamics import ArmParams
+from hil.plant.contact_plant import ContactPlant
 from hil.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario, parse_scenario
-from hil.surface import CircleSurface, LineSurface
+from hil.plant.surface import CircleSurface, LineSurface
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hil.surface import CircleSurface, LineSurface
+from hil.plant.surface import CircleSurface, LineSurface
 
 SURFACES = [
     CircleSurface((0.5, 0.0), 0.3, "outside"),

@@ -1,5 +1,5 @@
 """Fixtures of the host tool tests: a synthetic run with known answers, encoded frame by frame
-with host.protocol and written by python-can's own loggers, and a short real bench run.
+with protocol.codec and written by python-can's own loggers, and a short real bench run.
 
 The synthetic run (cycle k = 0 .. 599, 1 ms each, task cycles every 10th) has, in task
 samples i = k / 10:
@@ -23,7 +23,7 @@ from pathlib import Path
 import can
 import pytest
 
-from host.protocol import Protocol
+from protocol.codec import Protocol
 
 TJ = 1e-3
 RATIO = 10
@@ -141,8 +141,8 @@ class BenchRun:
 def bench_run(tmp_path_factory: pytest.TempPathFactory) -> BenchRun:
     """A 0.6 s run of the paper scenario (force step at 0.2 s, speed step at 0.4 s) with the
     firmware in-process on the loopback bench (about half a second), saved as candump .log."""
-    from hil.paper import VARIANTS, run_loopback
-    from hil.records import save_bus_log
+    from hil.experiments.paper import VARIANTS, run_loopback
+    from hil.experiments.records import save_bus_log
     from hil.scenario import DEFAULT_SCENARIO, parse_scenario
 
     doc = tomllib.loads(DEFAULT_SCENARIO.read_text())

@@ -10,11 +10,11 @@ import can
 import numpy as np
 import pytest
 
-from host.bus_budget import worst_case_bits
+from protocol.bus_budget import worst_case_bits
 from host.bus_log import (LogFileNotFound, NoDriveFrames, UnsupportedLogFormat,
                           decode_messages, drive_state_names, fault_bit_names, fault_names, read_bus_log,
                           supported_suffixes)
-from host.protocol import Protocol, load_database
+from protocol.codec import Protocol, load_database
 
 from .conftest import N_CYCLES, RATIO, T_ABS0, synthetic_frames, t_rel, write_log
 

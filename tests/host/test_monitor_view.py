@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import pytest
 
-from hil.surface import LineSurface
+from hil.plant.surface import LineSurface
 from host.bus_log import drive_state_names, fault_bit_names, fault_names
 from host.monitor_view import (MONITOR_LINES, MONITOR_WIDTH, Telemetry, TelemetryTracker,
                                render_monitor)
-from host.protocol import Protocol
+from protocol.codec import Protocol
 
 from .conftest import synthetic_frames
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from hil.surface import LineSurface
+from hil.plant.surface import LineSurface
 from host.bus_log import decode_messages, read_bus_log
 from host.run_plots import plot_compare, plot_run
 

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from hil.arm_dynamics import ArmParams, forward_kinematics, jacobian
-from hil.metrics import step_response
-from hil.surface import LineSurface
+from hil.plant.arm_dynamics import ArmParams, forward_kinematics, jacobian
+from hil.experiments.metrics import step_response
+from hil.plant.surface import LineSurface
 from host.bus_log import decode_messages, drive_state_names, read_bus_log
 from host.run_summary import (Arm, compare, compare_rows, format_table, render_summary,
                               summarize, task_signals, tip_kinematics)
@@ -67,7 +67,7 @@ def test_velocity_step_figures(summary):
 
 
 def test_the_step_figures_are_hil_metrics_own(summary, synthetic):
-    """Same numbers as hil.metrics' step rule on the same samples, with another band."""
+    """Same numbers as hil.experiments.metrics' step rule on the same samples, with another band."""
     log = decode_messages(synthetic.messages)
     sig = task_signals(log, surface=SURFACE)
     t0 = t_rel(200, "FORCE_MEAS")

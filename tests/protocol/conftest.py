@@ -9,7 +9,7 @@ import cffi
 import pytest
 
 import drivecore
-from host.protocol import Protocol, load_database
+from protocol.codec import Protocol, load_database
 
 from . import cbuild
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from host.bus_budget import LOAD_LIMIT, budget, format_budget, worst_case_bits
+from protocol.bus_budget import LOAD_LIMIT, budget, format_budget, worst_case_bits
 
 from .cbuild import REPO
 
@@ -32,8 +32,8 @@ def test_default_cycle_is_under_the_limit() -> None:
 
 
 def test_readme_carries_the_printed_table() -> None:
-    printed = subprocess.run([sys.executable, "-m", "host.bus_budget"], cwd=REPO, check=True,
+    printed = subprocess.run([sys.executable, "-m", "protocol.bus_budget"], cwd=REPO, check=True,
                              capture_output=True, text=True).stdout
     assert printed == format_budget(budget())
     readme = (REPO / "protocol" / "README.md").read_text()
-    assert printed in readme, "protocol/README.md is stale: paste `python -m host.bus_budget`"
+    assert printed in readme, "protocol/README.md is stale: paste `python -m protocol.bus_budget`"

@@ -7,7 +7,7 @@ import random
 import can
 import pytest
 
-from host.protocol import E2E_SIGNALS, E2EStatus, Protocol
+from protocol.codec import E2E_SIGNALS, E2EStatus, Protocol
 
 from .test_e2e_c import NAMES, c_check, c_protect, cfg_of, new_rx
 

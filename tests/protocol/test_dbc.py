@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from host.protocol import E2E_SIGNALS, e2e_config
+from protocol.codec import E2E_SIGNALS, e2e_config
 
 EXPECTED = {  # name: (ID, DLC, period ms or None, sender)
     "EMERGENCY_STOP": (0x001, 3, None, "HOST"),

@@ -8,7 +8,7 @@ import pytest
 from cantools.autosar.end_to_end import apply_profile2_crc, check_profile2_crc, \
     compute_profile2_crc
 
-from host.protocol import E2EStatus, e2e_config
+from protocol.codec import E2EStatus, e2e_config
 
 NAMES = ["EMERGENCY_STOP", "DRIVE_COMMAND", "SYNC", "JOINT1_MEAS", "JOINT2_MEAS", "TORQUE_CMD",
          "FORCE_MEAS", "TASK_SETPOINT", "DRIVE_STATUS", "PARAM_RESPONSE", "PARAM_REQUEST"]

@@ -1,4 +1,4 @@
-"""host/protocol.py: encoding with E2E, receiver checks and counts, value validation."""
+"""protocol/codec.py: encoding with E2E, receiver checks and counts, value validation."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import can
 import pytest
 from cantools.autosar.end_to_end import apply_profile2_crc, check_profile2_crc
 
-from host.protocol import E2EStatus, EncodeError, FrameRejected, Protocol, UnknownFrame, \
+from protocol.codec import E2EStatus, EncodeError, FrameRejected, Protocol, UnknownFrame, \
     e2e_config
 
 TORQUE = {"drive_state": 2, "cycle": 7, "tau1": 1.5, "tau2": -0.2}

@@ -7,7 +7,7 @@ import math
 import pytest
 
 import drivecore
-from host.parameter_table import TableError, load_faults, load_parameters, table_id
+from protocol.parameter_table import TableError, load_faults, load_parameters, table_id
 from protocol.generate_params import DEFAULT_OUT, sources
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import can
 import pytest
 
-from hil.bench_node import PlantNode
+from hil.bench.plant_node import PlantNode
 from hil.scenario import load_scenario
 from host.drive_client import DriveClient
 
@@ -30,7 +30,7 @@ class Target:
 
 
 def _vcan(config: pytest.Config, store: Path) -> tuple[can.BusABC, can.BusABC, Any]:
-    from hil.vcan import DRIVE_BINARY, socketcan_available
+    from hil.bench.vcan import DRIVE_BINARY, socketcan_available
     channel = config.getoption("--channel")
     if not socketcan_available(channel):
         pytest.skip(f"--target vcan: no SocketCAN {channel} here (`make hil-vcan` runs this "
@@ -60,7 +60,7 @@ def target(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
     scenario = load_scenario(SCENARIO)
     bench = proc = None
     if name == "loopback":
-        from hil.loopback_bench import LoopbackBench
+        from hil.bench.loopback import LoopbackBench
         bench = LoopbackBench(store_path=tmp_path_factory.mktemp("store") / "store.bin",
                               with_plant=False).start()
         plant_bus, host_bus = bench.connect(), bench.connect()

@@ -7,7 +7,7 @@ import pytest
 
 from host.bus_log import decode_messages
 from host.drive_client import DriveError, ParamRefused
-from host.parameter_table import f32
+from protocol.parameter_table import f32
 from host.parameters import all_params
 from host.run_summary import summarize
 from host.task_runner import TaskRunner

@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from hil.vcan import socketcan_available
+from hil.bench.vcan import socketcan_available
 
 CHANNEL = os.environ.get("HDC_VCAN", "vcan0")
 

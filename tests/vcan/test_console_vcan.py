@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from hil.vcan import DRIVE_BINARY
+from hil.bench.vcan import DRIVE_BINARY
 from tests.console.session import full_session
 from tests.console.tmux_console import REPO, TmuxConsole, console_env_ok
 
@@ -50,7 +50,7 @@ def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: P
         pytest.fail(f"the vcan console session cannot run: {why}")
     store = tmp_path / "drive_store.bin"
     procs = {"drive": _drive(channel, store, tmp_path / "drive.log")}
-    procs["plant"] = Process([sys.executable, "-m", "hil.bench_node", "--interface", "socketcan",
+    procs["plant"] = Process([sys.executable, "-m", "hil.bench.plant_node", "--interface", "socketcan",
                               "--channel", channel, "--reply-timeout", "0.5"],
                              tmp_path / "plant.log")
     args = ["--interface", "socketcan", "--channel", channel]

@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 
 import drivecore
-from hil.bench import Bench, BenchTiming
-from hil.bench_config import firmware_config, write_config_file
-from hil.metrics import run_metrics
-from hil.paper import VARIANTS, run_loopback
+from hil.bench.lockstep import Bench, BenchTiming
+from hil.bench.firmware_config import firmware_config, write_config_file
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, run_loopback
 from hil.scenario import load_scenario
-from hil.realtime import RealtimeBench
-from hil.vcan import Candump, DriveProcess, run_vcan
-from host.protocol import Protocol
+from hil.bench.realtime import RealtimeBench
+from hil.bench.vcan import Candump, DriveProcess, run_vcan
+from protocol.codec import Protocol
 
 DEADBEAT = VARIANTS[0]
 

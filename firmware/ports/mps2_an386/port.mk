@@ -68,7 +68,7 @@ $(M4_BUILD)/obj/$(M4_DIR)/main.o: $(M4_GOLDEN)
 $(M4_GOLDEN): $(wildcard hil/*.py hil/scenarios/*.toml) $(BUILD)/native/libhdc_f32.so \
               $(BUILD)/native/hdc_f32.cdef | venv
 	@mkdir -p $(dir $@)
-	$(VPY) -m hil.arm_golden --out $@
+	$(VPY) -m hil.experiments.arm_golden --out $@
 
 -include $(M4_OBJS:.o=.d)
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-PROTOCOL_DIR = Path(__file__).resolve().parents[1] / "protocol"
+PROTOCOL_DIR = Path(__file__).resolve().parent
 PARAMETERS_PATH = PROTOCOL_DIR / "parameters.toml"
 TRACE_PATH = PROTOCOL_DIR / "trace.toml"
 FAULTS_PATH = PROTOCOL_DIR / "faults.toml"

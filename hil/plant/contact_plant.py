@@ -7,7 +7,7 @@ Generalized coordinates ``x = (q1, q2, eta)``.  The sensor's proof mass ``m_s`` 
     p_s = p(q) + eta n(p(q)),
 
 on the surface-normal line through the arm tip ``p(q)`` (``n`` is the surface's unit normal
-field, pointing to the arm side, see ``hil.surface``).  ``eta`` is the spring compression: the
+field, pointing to the arm side, see ``hil.plant.surface``).  ``eta`` is the spring compression: the
 unloaded rest position of the proof mass is the kinematic tip (rest length 0), and ``eta > 0``
 when the proof mass is pressed back towards the arm.  Spring ``k_s`` and damper ``d_s`` act on
 ``eta`` only; the proof mass is carried by a guide that is rigid across ``n`` and frictionless
@@ -99,7 +99,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hil.arm_dynamics import (
+from hil.plant.arm_dynamics import (
     ArmParams,
     Elbow,
     forward_kinematics,
@@ -109,8 +109,8 @@ from hil.arm_dynamics import (
     jacobian_dot_qdot,
     potential_energy,
 )
-from hil.sensor_imperfections import ImperfectionParams, SensorImperfections
-from hil.surface import Surface
+from hil.plant.sensor_imperfections import ImperfectionParams, SensorImperfections
+from hil.plant.surface import Surface
 
 if TYPE_CHECKING:  # pragma: no cover
     from hil.scenario import Scenario

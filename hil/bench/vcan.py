@@ -1,4 +1,4 @@
-"""The HIL bench on real virtual CAN: `python -m hil.vcan` (what `make hil-vcan` runs).
+"""The HIL bench on real virtual CAN: `python -m hil.bench.vcan` (what `make hil-vcan` runs).
 
 The firmware runs as its own process (build/native/hdc-drive) on a SocketCAN interface, the
 bench talks to it through python-can's socketcan interface with the same run loop as the
@@ -6,7 +6,7 @@ loopback bench, and can-utils' `candump -l` records the bus beside them. Writes 
 `make demo` writes, to out/vcan/, plus candump_<run>.log.
 
 Where this machine's kernel has no vcan, the same command re-runs itself inside a VM that has
-(hil/vm.py); pass --here to refuse that, --vm to force it."""
+(hil/bench/vm.py); pass --here to refuse that, --vm to force it."""
 from __future__ import annotations
 
 import argparse
@@ -25,13 +25,13 @@ import numpy as np
 
 import drivecore
 
-from .bench import Bench, BenchTiming, RunRecord
-from .bench_config import RunVariant, firmware_config, write_config_file
-from .metrics import run_metrics
-from .paper import VARIANTS, summary, write_outputs
-from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+from hil.bench.lockstep import Bench, BenchTiming, RunRecord
+from hil.bench.firmware_config import RunVariant, firmware_config, write_config_file
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, summary, write_outputs
+from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DRIVE_BINARY = REPO / "build" / "native" / "hdc-drive"
 
 
@@ -136,8 +136,8 @@ def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int |
                  deadline_us: int = 900) -> dict:
     """The paper task in real time: hdc-drive --mode master, RealtimeBench; timing figures
     from the drive (--stats) and the bench, written to out/timing.json."""
-    from .bench import BenchError
-    from .realtime import RealtimeBench
+    from hil.bench.lockstep import BenchError
+    from hil.bench.realtime import RealtimeBench
     if joint_ratio is not None:
         scenario = dataclasses.replace(scenario, controller=dataclasses.replace(
             scenario.controller, joint_ratio=joint_ratio))
@@ -186,7 +186,7 @@ def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int |
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil.vcan", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m hil.bench.vcan", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     ap.add_argument("--out", type=Path, default=Path("out/vcan"))
     ap.add_argument("--channel", default="vcan0")
@@ -198,8 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     if args.vm or (not args.here and not socketcan_available(args.channel)):
-        from .vm import run_in_vm
-        inner = [sys.executable, "-m", "hil.vcan", "--here", "--scenario", str(args.scenario),
+        from hil.bench.vm import run_in_vm
+        inner = [sys.executable, "-m", "hil.bench.vcan", "--here", "--scenario", str(args.scenario),
                  "--out", str(args.out), "--channel", args.channel]
         if args.pytest:
             inner.append("--pytest")
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.channel} is not available here: running inside a VM")
         return run_in_vm(f"{forward} {' '.join(inner)}".strip(), channel=args.channel)
     if not socketcan_available(args.channel):
-        print(f"hil.vcan: no SocketCAN interface {args.channel!r}. On a Linux machine with vcan: "
+        print(f"hil.bench.vcan: no SocketCAN interface {args.channel!r}. On a Linux machine with vcan: "
               f"sudo modprobe vcan && sudo ip link add dev {args.channel} type vcan && "
               f"sudo ip link set up {args.channel}", file=sys.stderr)
         return 2

@@ -27,7 +27,7 @@ from cantools.database.can import Database
 from cantools.database.can import Message as DbcMessage
 from cantools.database.can import Signal
 
-DBC_PATH = Path(__file__).resolve().parents[1] / "protocol" / "hdc.dbc"
+DBC_PATH = Path(__file__).resolve().parent / "hdc.dbc"
 
 # The two E2E header fields of every frame, set by the protocol and never by callers.
 E2E_SIGNALS = ("crc", "counter")

@@ -1,4 +1,4 @@
-"""The paper's Section 5 experiment end to end: `python -m hil.paper` (what `make demo` runs).
+"""The paper's Section 5 experiment end to end: `python -m hil.experiments.paper` (what `make demo` runs).
 
 Two runs of hil/scenarios/paper_section5.toml against the firmware over CAN frames: the
 dead-beat laws with Tr = Ts (Figs. 6-8) and the discretised continuous-time laws with
@@ -15,13 +15,13 @@ import can
 
 import drivecore
 
-from .bench import Bench, BenchTiming, RunRecord
-from .bench_config import RunVariant, firmware_config
-from .bench_loopback import InProcessDrive
-from .figures import force_figure, torque_figure, velocity_figure
-from .metrics import run_metrics
-from .records import save_bus_log, save_signals
-from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+from hil.bench.lockstep import Bench, BenchTiming, RunRecord
+from hil.bench.firmware_config import RunVariant, firmware_config
+from hil.bench.in_process_drive import InProcessDrive
+from hil.experiments.figures import force_figure, torque_figure, velocity_figure
+from hil.experiments.metrics import run_metrics
+from hil.experiments.records import save_bus_log, save_signals
+from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
 VARIANTS = (RunVariant("deadbeat", "deadbeat"), RunVariant("continuous", "continuous", 0.005))
 
@@ -88,7 +88,7 @@ def summary(metrics: dict[str, dict], records: dict[str, RunRecord]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hil.paper", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m hil.experiments.paper", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario TOML")
     ap.add_argument("--out", type=Path, default=Path("out/paper"), help="output directory")
     args = ap.parse_args(argv)

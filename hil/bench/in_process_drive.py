@@ -12,7 +12,7 @@ from typing import Any
 import can
 
 import drivecore
-from host.protocol import load_database
+from protocol.codec import load_database
 
 # the joint tick runs on SYNC; its time is reported as the Linux port does (DRIVE_STATUS)
 SYNC_ID = load_database().get_message_by_name("SYNC").frame_id

@@ -10,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .bench import RunRecord  # noqa: E402
+from hil.bench.lockstep import RunRecord  # noqa: E402
 
 
 def _save(fig: plt.Figure, path: Path) -> None:

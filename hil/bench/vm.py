@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DEBIAN_PACKAGES = "qemu-system-x86 linux-image-amd64 busybox-static can-utils"
 
 
@@ -53,7 +53,7 @@ def run_in_vm(command: str, *, channel: str = "vcan0", memory: str = "2G", cpus:
     env_path = f"{Path(sys.executable).parent}:/usr/sbin:/usr/bin:/sbin:/bin"
     argv = [vng, "-r", kernel, "--disable-kvm", "--force-9p", "--memory", memory,
             "--cpus", str(cpus), "--rwdir", str(REPO), "--", inner]
-    print(f"hil.vm: booting {Path(kernel).name} under QEMU (TCG, about 30 s) to get {channel}",
+    print(f"hil.bench.vm: booting {Path(kernel).name} under QEMU (TCG, about 30 s) to get {channel}",
           flush=True)
     # relay the guest's output through a pipe: given our stdout itself, QEMU's console reopens
     # it and truncates a log file that it was redirected to (what CI does)

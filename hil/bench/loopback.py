@@ -15,9 +15,9 @@ import can
 
 import drivecore
 
-from .bench_loopback import InProcessDrive
-from .bench_node import PlantNode
-from .scenario import DEFAULT_SCENARIO, load_scenario
+from hil.bench.in_process_drive import InProcessDrive
+from hil.bench.plant_node import PlantNode
+from hil.scenario import DEFAULT_SCENARIO, load_scenario
 
 # The store's geometry on the STM32G474 (two 2 KiB pages, the last of the flash) and on Linux.
 STORE_PAGE_SIZE = 2048
@@ -66,7 +66,7 @@ class LoopbackBench:
         return bus
 
     def start(self) -> LoopbackBench:
-        from .bench_config import RunVariant, firmware_config
+        from hil.bench.firmware_config import RunVariant, firmware_config
         # the drive's configuration without a store: the scenario's; with one: what it holds
         cfg = firmware_config(self.fw, self.scenario, RunVariant("console"))
         self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store(),

@@ -1,5 +1,5 @@
 """Robustness of the paper task to a plant unlike the controller's nominal model:
-`python -m hil.robustness` runs the dead-beat task with the plant's link masses +30 % and
+`python -m hil.experiments.robustness` runs the dead-beat task with the plant's link masses +30 % and
 -30 % and with a 2 kg payload at the tip (the controller keeps the nominal model) and prints
 the metrics side by side with the nominal run."""
 from __future__ import annotations
@@ -8,9 +8,9 @@ import dataclasses
 import sys
 from typing import Any
 
-from .metrics import run_metrics
-from .paper import VARIANTS, run_loopback
-from .scenario import Scenario, load_scenario
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, run_loopback
+from hil.scenario import Scenario, load_scenario
 
 
 def plant_cases(scenario: Scenario) -> dict[str, Scenario]:

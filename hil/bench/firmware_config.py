@@ -15,8 +15,8 @@ import numpy as np
 
 import drivecore
 
-from .arm_dynamics import inverse_kinematics
-from .scenario import Scenario
+from hil.plant.arm_dynamics import inverse_kinematics
+from hil.scenario import Scenario
 
 TaskLaw = Literal["deadbeat", "continuous"]
 

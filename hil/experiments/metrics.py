@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from host.bus_budget import worst_case_bits
+from protocol.bus_budget import worst_case_bits
 
-from .bench import RunRecord
+from hil.bench.lockstep import RunRecord
 
 FORCE_STEP = (0.4, 1.0, 10.0, 20.0, 1.0)     # t_step, window end, from, to, band (N)
 VELOCITY_STEP = (1.0, 1.5, 0.2, 0.4, 0.02)   # t_step, window end, from, to, band (m/s)

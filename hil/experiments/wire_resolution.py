@@ -1,4 +1,4 @@
-"""What the protocol's signal resolution costs the paper task: `python -m hil.wire_resolution`.
+"""What the protocol's signal resolution costs the paper task: `python -m hil.experiments.wire_resolution`.
 
 The same firmware core, the same plant and the same timing model as the bench, once through
 CAN frames (every value rounded to its DBC resolution) and once called directly with the
@@ -12,12 +12,12 @@ import numpy as np
 
 import drivecore
 
-from .bench import RunRecord
-from .bench_config import RunVariant, firmware_config
-from .contact_plant import ContactPlant
-from .metrics import run_metrics
-from .paper import VARIANTS, run_loopback
-from .scenario import Scenario, load_scenario
+from hil.bench.lockstep import RunRecord
+from hil.bench.firmware_config import RunVariant, firmware_config
+from hil.plant.contact_plant import ContactPlant
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, run_loopback
+from hil.scenario import Scenario, load_scenario
 
 
 def run_direct(scenario: Scenario, variant: RunVariant, precision: str = "f32") -> RunRecord:

@@ -1,6 +1,6 @@
 """CAN bus budget of protocol/hdc.dbc, counted with worst-case bit stuffing.
 
-    python -m host.bus_budget        prints the table that protocol/README.md carries
+    python -m protocol.bus_budget        prints the table that protocol/README.md carries
 
 A classic frame with an 11-bit ID and n data bytes has 8n + 47 bits including the 3-bit
 interframe space, and at most floor((34 + 8n - 1) / 4) stuff bits (the 34 + 8n bits from
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from cantools.database.can import Database
 
-from host.protocol import load_database
+from protocol.codec import load_database
 
 LOAD_LIMIT = 0.60
 CYCLE_MASTER = "SYNC"
@@ -95,7 +95,7 @@ def _num(x: float) -> str:
 
 
 def format_budget(b: Budget) -> str:
-    """The Markdown table and summary printed by `python -m host.bus_budget`."""
+    """The Markdown table and summary printed by `python -m protocol.bus_budget`."""
     lines = [
         "| ID | Frame | DLC | Period | Worst-case bits | Frames per joint cycle | Bits per joint cycle |",
         "|---|---|---|---|---|---|---|",

@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError
+from protocol.codec import EncodeError, FrameRejected, Protocol, ProtocolError
 
-from .bench import (RUNNING, SYNC_MODULUS, BenchError, LoggedFrame, RunRecord,
+from hil.bench.lockstep import (RUNNING, SYNC_MODULUS, BenchError, LoggedFrame, RunRecord,
                     measurement_frames)
-from .contact_plant import ContactPlant, SensorReading
-from .scenario import Scenario
+from hil.plant.contact_plant import ContactPlant, SensorReading
+from hil.scenario import Scenario
 
 
 @dataclass

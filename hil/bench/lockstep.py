@@ -23,10 +23,10 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from host.protocol import EncodeError, FrameRejected, Protocol, ProtocolError, choices
+from protocol.codec import EncodeError, FrameRejected, Protocol, ProtocolError, choices
 
-from .contact_plant import ContactPlant, SensorReading
-from .scenario import Scenario, TaskSpec
+from hil.plant.contact_plant import ContactPlant, SensorReading
+from hil.scenario import Scenario, TaskSpec
 
 DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
 RUNNING = 2

@@ -2,7 +2,7 @@
 the cycle master, on any python-can bus, for people and tools that play the host themselves
 (the tuning console; a real host program).
 
-Unlike hil.bench.Bench (which also plays the host and runs one scripted task in simulated
+Unlike hil.bench.lockstep.Bench (which also plays the host and runs one scripted task in simulated
 time), the node runs until stopped and sends only what the plant side sends: per joint cycle
 k the joint measurements (and in task cycles the force reading), then SYNC(k); it waits for
 TORQUE_CMD(k) and integrates one joint period with it. It is paced: never faster than
@@ -13,7 +13,7 @@ The emulated brakes hold the arm unless the drive reports RUNNING. When the driv
 to IDLE after a run, the bench puts the arm back at the task's start pose (an operator
 re-homing the arm), so the next run starts where the task file says.
 
-    python -m hil.bench_node --interface socketcan --channel vcan0 [--scenario FILE]
+    python -m hil.bench.plant_node --interface socketcan --channel vcan0 [--scenario FILE]
 """
 from __future__ import annotations
 
@@ -26,11 +26,11 @@ from pathlib import Path
 
 import can
 
-from host.protocol import FrameRejected, Protocol, ProtocolError
+from protocol.codec import FrameRejected, Protocol, ProtocolError
 
-from .bench import RUNNING, SYNC_MODULUS
-from .contact_plant import ContactPlant
-from .scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+from hil.bench.lockstep import RUNNING, SYNC_MODULUS
+from hil.plant.contact_plant import ContactPlant
+from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
 IDLE = 0
 

@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from host.bus_budget import budget
+from protocol.bus_budget import budget
 
-from .contact_plant import ContactPlant
-from .metrics import run_metrics
-from .paper import VARIANTS, run_loopback
-from .scenario import load_scenario
+from hil.plant.contact_plant import ContactPlant
+from hil.experiments.metrics import run_metrics
+from hil.experiments.paper import VARIANTS, run_loopback
+from hil.scenario import load_scenario
 
-CORE_BENCH = Path(__file__).resolve().parents[1] / "build" / "native" / "core_bench"
+CORE_BENCH = Path(__file__).resolve().parents[2] / "build" / "native" / "core_bench"
 
 
 def plant_only_rtf(repeats: int = 3) -> float:

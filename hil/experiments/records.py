@@ -7,7 +7,7 @@ from pathlib import Path
 import can
 import numpy as np
 
-from .bench import RunRecord
+from hil.bench.lockstep import RunRecord
 
 CHANNEL = "vcan0"
 
