@@ -1,8 +1,11 @@
-"""The firmware in-process: the drive application (firmware/drive) loaded through cffi,
-attached to its own python-can Bus and serviced by a thread.
+"""The firmware in-process: the drive application (firmware/drive) loaded through cffi.
 
-It is the loopback target of the bench: the bench's run loop talks only to its own Bus and
-cannot tell this from the firmware running as a separate process on SocketCAN."""
+Two ways to put it on a bus: `handle(frame) -> frames` is the drive as a node of
+hil.bench.sync_bus (the lockstep loopback: called in the bench's own thread, no hand-off),
+and `start()` serves a python-can Bus of its own from a thread (the console's loopback bench,
+where a free-running plant and a host share a virtual bus). Either way the bench's run loop
+talks only to its own Bus and cannot tell this from the firmware running as a separate
+process on SocketCAN."""
 from __future__ import annotations
 
 import threading
@@ -25,9 +28,10 @@ class FirmwareError(RuntimeError):
 class InProcessDrive:
     """The drive firmware on a python-can bus, one frame in -> hdc_drive_receive -> frames out."""
 
-    def __init__(self, bus: can.BusABC, cfg: Any, fw: drivecore.Firmware | None = None,
+    def __init__(self, bus: can.BusABC | None, cfg: Any, fw: drivecore.Firmware | None = None,
                  limits: Any = None, store: Any = None, report_tick_time: bool = False) -> None:
-        """`store`: an hdc_flash * to boot from (its parameter set replaces cfg) and to SAVE
+        """`bus`: the bus `start()` serves (None for a drive only called through `handle`).
+        `store`: an hdc_flash * to boot from (its parameter set replaces cfg) and to SAVE
         into; None boots with cfg and refuses SAVE, like a drive without a store.
         `report_tick_time`: put the wall time of each joint tick in DRIVE_STATUS, as a port
         does (off by default: the bench's runs stay bit-identical from run to run)."""
@@ -52,12 +56,16 @@ class InProcessDrive:
         self.lock = threading.Lock()  # held while the firmware handles a frame
 
     def start(self) -> InProcessDrive:
+        if self.bus is None:
+            raise ValueError("this drive has no bus to serve: give one, or call handle() "
+                             "through hil.bench.sync_bus.SynchronousBus")
         self._thread.start()
         return self
 
     def stop(self) -> None:
         self._stop.set()
-        self._thread.join(timeout=2.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
 
     def __enter__(self) -> InProcessDrive:
         return self.start()
@@ -67,15 +75,15 @@ class InProcessDrive:
 
     def handle(self, msg: can.Message) -> list[can.Message]:
         """Give one received frame to the firmware; return the frames it wants sent."""
-        rx, lib = self._rx, self.fw.lib
+        rx, lib, ffi = self._rx, self.fw.lib, self.fw.ffi
         if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id or msg.dlc > 8:
             return []
         rx.id = msg.arbitration_id
         rx.dlc = msg.dlc
-        data = bytes(msg.data)
-        for i in range(8):
-            rx.data[i] = data[i] if i < len(data) else 0
+        # the payload, zero-padded to the struct's 8 bytes, in one copy
+        ffi.memmove(rx.data, bytes(msg.data[:8]).ljust(8, b"\0"), 8)
         out = []
+        tx = self._tx
         timed = self.report_tick_time and msg.arbitration_id == SYNC_ID  # the joint tick
         with self.lock:
             t0 = time.perf_counter_ns() if timed else 0
@@ -83,13 +91,14 @@ class InProcessDrive:
             if timed:   # with the cffi call: an upper bound of the C tick
                 lib.hdc_drive_report_tick_time(self.drive, min(time.perf_counter_ns() - t0,
                                                                0xFFFFFFFF))
-            while lib.hdc_drive_pop_tx(self.drive, self._tx):
-                out.append(can.Message(arbitration_id=self._tx.id, is_extended_id=False,
-                                       dlc=self._tx.dlc,
-                                       data=bytes(self._tx.data[0:self._tx.dlc])))
+            while lib.hdc_drive_pop_tx(self.drive, tx):
+                dlc = tx.dlc
+                out.append(can.Message(arbitration_id=tx.id, is_extended_id=False, dlc=dlc,
+                                       data=ffi.buffer(tx.data, dlc)[:], check=False))
         return out
 
     def _serve(self) -> None:
+        assert self.bus is not None
         while not self._stop.is_set():
             msg = self.bus.recv(timeout=0.05)
             if msg is None:

@@ -23,14 +23,15 @@ from dataclasses import dataclass, field
 import can
 import numpy as np
 
-from protocol.codec import EncodeError, FrameRejected, Protocol, ProtocolError, choices
+from protocol.codec import (RUNNING, SYNC_MODULUS, EncodeError, FrameRejected, Protocol,
+                            ProtocolError, SignalValue, choices)
 
-from hil.plant.contact_plant import ContactPlant, SensorReading
+from hil.plant.contact_plant import ContactPlant, PlantOutputs, SensorReading
 from hil.scenario import Scenario, TaskSpec
 
 DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
-RUNNING = 2
-SYNC_MODULUS = 60000  # the SYNC cycle counter wraps here (protocol/README.md)
+__all__ = ["RUNNING", "SYNC_MODULUS", "Bench", "BenchError", "BenchTiming", "LoggedFrame",
+           "PlantFrames", "RunRecord", "measurement_frames"]
 
 
 def measurement_frames(m: SensorReading, task: TaskSpec, t_task: float, sign: float,
@@ -46,6 +47,28 @@ def measurement_frames(m: SensorReading, task: TaskSpec, t_task: float, sign: fl
     for j, name in enumerate(("JOINT1_MEAS", "JOINT2_MEAS")):
         frames.append((name, {"position": float(m.q[j]), "velocity": float(m.qdot[j])}))
     return frames
+
+
+class PlantFrames:
+    """The plant side's frames of one cycle, as `measurement_frames` lists them, encoded through
+    the codec's precompiled encoders: the hot loop builds no dict per frame."""
+
+    def __init__(self, proto: Protocol) -> None:
+        self._force = proto.encoder("FORCE_MEAS")
+        self._setpoint = proto.encoder("TASK_SETPOINT")
+        self._joints = (proto.encoder("JOINT1_MEAS"), proto.encoder("JOINT2_MEAS"))
+
+    def frames(self, m: SensorReading, task: TaskSpec, t_task: float, sign: float,
+               task_frames: bool) -> list[can.Message]:
+        out = []
+        if task_frames:
+            out.append(self._force(float(m.force[0]), float(m.force[1])))
+            out.append(self._setpoint(2, task.normal_force_at(t_task),
+                                      sign * task.tangential_speed_at(t_task)))
+        q, qd = m.q, m.qdot
+        out.append(self._joints[0](float(q[0]), float(qd[0])))
+        out.append(self._joints[1](float(q[1]), float(qd[1])))
+        return out
 
 
 class BenchError(RuntimeError):
@@ -96,9 +119,14 @@ class RunRecord:
     lost_replies: int = 0
     stop_reason: str = ""
     wall_time_s: float = 0.0
+    # host wall time of each joint cycle of the run, ns (everything this process did for it:
+    # plant, codec, bus and, on the loopback, the firmware call); a timing fact, not a result
+    cycle_cost_ns: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
+        """The run's signals (what is saved and compared; the timing figures are not)."""
+        return {k: v for k, v in self.__dict__.items()
+                if isinstance(v, np.ndarray) and k != "cycle_cost_ns"}
 
 
 class Bench:
@@ -121,8 +149,18 @@ class Bench:
         self.lost_replies = 0
         self.lost_heartbeats = 0
         self._cycle = 0           # bench cycle number since the start of the pre-roll
-        self._last_status: dict[str, float] = {}
+        self._in_cycle = 0
+        self._state = 0
+        self._last_status: tuple[SignalValue, ...] = ()
         self.measurement: SensorReading | None = None  # the reading sent in the current cycle
+        self._plant_frames = PlantFrames(self.proto)
+        self._command = self.proto.encoder("DRIVE_COMMAND")
+        self._sync = self.proto.encoder("SYNC")
+        status = self.proto.layout("DRIVE_STATUS")
+        self._status_fields = status.signal_names
+        self._e2e_errors_at = status.index["e2e_errors"]
+        torque = self.proto.layout("TORQUE_CMD").index
+        self._torque_at = tuple(torque[n] for n in ("drive_state", "cycle", "tau1", "tau2"))
 
     # ------------------------------------------------------------------ bus
     def _stamp(self) -> float:
@@ -130,18 +168,20 @@ class Bench:
         self._in_cycle += 1
         return self._cycle * self.tj + self._in_cycle * 20e-6
 
-    def _send(self, name: str, signals: dict[str, float]) -> None:
-        msg = self.proto.encode(name, signals)
+    def _send(self, msg: can.Message) -> None:
         msg.timestamp = self._stamp()
         self.frames.append(LoggedFrame(msg.timestamp, "tx", msg))
         self.bus.send(msg)
 
-    def _await_torque(self, cycle: int) -> dict[str, float] | None:
-        """Read the drive's answer to SYNC(cycle): TORQUE_CMD(cycle) and, in task cycles, the
-        DRIVE_STATUS heartbeat that follows it, so that the log holds every frame in bus
-        order before the next cycle starts. None if the torque did not come in time."""
+    def _await_torque(self, cycle: int) -> tuple[int, float, float] | None:
+        """Read the drive's answer to SYNC(cycle): TORQUE_CMD(cycle) as (drive_state, tau1,
+        tau2) and, in task cycles, the DRIVE_STATUS heartbeat that follows it, so that the log
+        holds every frame in bus order before the next cycle starts. None if the torque did
+        not come in time."""
         want_status = cycle % SYNC_MODULUS % self.ratio == 0
-        torque: dict[str, float] | None = None
+        want_cycle = cycle % SYNC_MODULUS
+        torque: tuple[int, float, float] | None = None
+        i_state, i_cycle, i_tau1, i_tau2 = self._torque_at
         deadline = time.monotonic() + self.timing.reply_timeout_s
         while torque is None or want_status:
             remaining = deadline - time.monotonic()
@@ -153,40 +193,44 @@ class Bench:
             msg.timestamp = self._stamp()
             self.frames.append(LoggedFrame(msg.timestamp, "rx", msg))
             try:
-                rx = self.proto.decode(msg)
+                name, values, _, _ = self.proto.decode_values(msg)
             except FrameRejected:
                 self.bench_e2e_errors += 1
                 continue
             except ProtocolError:
                 continue  # not ours (a bus is shared)
-            if rx.name == "DRIVE_STATUS":
-                self._last_status = rx.signals
-                self.drive_e2e_errors = int(rx.signals["e2e_errors"])
+            if name == "DRIVE_STATUS":
+                self._last_status = values
+                self.drive_e2e_errors = int(values[self._e2e_errors_at])
                 want_status = False
-            elif rx.name == "TORQUE_CMD" and int(rx.signals["cycle"]) == cycle % SYNC_MODULUS:
-                torque = rx.signals
+            elif name == "TORQUE_CMD" and int(values[i_cycle]) == want_cycle:
+                torque = (int(values[i_state]), values[i_tau1], values[i_tau2])
         if want_status and torque is not None:
             self.lost_heartbeats += 1
         return torque
 
     # ------------------------------------------------------------- one cycle
-    def _cycle_io(self, t_task: float, command: int | None) -> dict[str, float] | None:
+    def _cycle_io(self, t_task: float, command: int | None) -> tuple[int, float, float] | None:
         """Send cycle k's frames and get the drive's answer (None: lost)."""
         self._in_cycle = 0
         k = self._cycle % SYNC_MODULUS
-        task = self.scenario.task
         # one sensor reading per cycle: what is sent is what is recorded (noise, differencing)
         m = self.measurement = self.plant.measure()
         if command is not None:
-            self._send("DRIVE_COMMAND", {"command": command, "argument": 0})
-        for name, signals in measurement_frames(m, task, t_task, self.sign,
-                                                k % self.ratio == 0):
-            self._send(name, signals)
-        self._send("SYNC", {"cycle": k})
+            self._send(self._command(command, 0))
+        for msg in self._plant_frames.frames(m, self.scenario.task, t_task, self.sign,
+                                             k % self.ratio == 0):
+            self._send(msg)
+        self._send(self._sync(k))
         reply = self._await_torque(self._cycle)
         if reply is None:
             self.lost_replies += 1
         return reply
+
+    def _status_text(self) -> str:
+        if not self._last_status:
+            return "none"
+        return str(dict(zip(self._status_fields, self._last_status)))
 
     # ------------------------------------------------------------------ run
     def _start_drive(self) -> None:
@@ -204,7 +248,7 @@ class Bench:
                 started = True
             reply = self._cycle_io(0.0, command)
             if reply is not None:
-                state = int(reply["drive_state"])
+                state = reply[0]
                 self._state = state
             if state == RUNNING:
                 return
@@ -212,7 +256,7 @@ class Bench:
         raise BenchError(
             f"the drive did not reach RUNNING within {self.timing.max_preroll_cycles} cycles "
             f"(last state {DRIVE_STATES.get(self._state, self._state)}, last status "
-            f"{self._last_status or 'none'}): check that the firmware is running on this bus "
+            f"{self._status_text()}): check that the firmware is running on this bus "
             "and that its configuration matches the scenario")
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunRecord:
@@ -222,17 +266,19 @@ class Bench:
         self._state = 0
         self._start_drive()   # returns with cycle k0 done: the drive is RUNNING, t = 0
 
-        rec = {name: [] for name in ("t", "q", "qdot", "tau_cmd", "tau_applied", "drive_state",
-                                     "force_normal", "force_desired", "velocity_tangential",
-                                     "velocity_desired", "contact_force", "in_contact", "tip")}
-        delay = deque([np.zeros(2)] * self.timing.torque_delay_cycles)  # empty: no extra delay
+        rec = _Recording(n)
+        delay = deque([(0.0, 0.0)] * self.timing.torque_delay_cycles)  # empty: no extra delay
         held = False
         drive_lost = False
         lost_run = 0
         stop_reason = "completed"
-        reply = {"tau1": 0.0, "tau2": 0.0, "drive_state": RUNNING}
+        reply: tuple[int, float, float] = (RUNNING, 0.0, 0.0)
         k0 = self._cycle
+        done = 0
+        cost = np.zeros(n, dtype=np.int64)
+        clock = time.perf_counter_ns
         for i in range(n):
+            c0 = clock()
             t = i * self.tj
             if i > 0:
                 self._cycle = k0 + i
@@ -249,8 +295,7 @@ class Bench:
                     lost_run = 0
                 else:
                     lost_run += 1
-            tau_cmd = np.array([reply["tau1"], reply["tau2"]])
-            state = int(reply["drive_state"])
+            state, tau1, tau2 = reply
             if state != RUNNING and not held:
                 held = True
                 stop_reason = f"drive left RUNNING for {DRIVE_STATES.get(state, state)} at t = {t:.3f} s"
@@ -259,27 +304,17 @@ class Bench:
                 held = True
                 stop_reason = (f"drive stopped answering at t = {t:.3f} s "
                                f"({lost_run} TORQUE_CMD lost)")
-            delay.append(tau_cmd if not held else np.zeros(2))
-            tau_applied = delay.popleft()
-            out = self.plant.outputs()
+            delay.append((tau1, tau2) if not held else (0.0, 0.0))
+            applied = delay.popleft()
             m = self.measurement    # the reading cycle k sent to the drive
             assert m is not None
-            rec["t"].append(t)
-            rec["q"].append(out.q)
-            rec["qdot"].append(out.qdot)
-            rec["tau_cmd"].append(tau_cmd)
-            rec["tau_applied"].append(tau_applied)
-            rec["drive_state"].append(state)
-            rec["force_normal"].append(m.normal_force)
-            rec["force_desired"].append(task.normal_force_at(t))
-            rec["velocity_tangential"].append(self.sign * float(out.tangent @ out.tip_velocity))
-            rec["velocity_desired"].append(task.tangential_speed_at(t))
-            rec["contact_force"].append(out.contact_force)
-            rec["in_contact"].append(out.in_contact)
-            rec["tip"].append(out.tip_position)
+            rec.sample(i, t, self.plant.outputs(), m, (tau1, tau2), applied, state,
+                       task.normal_force_at(t), task.tangential_speed_at(t), self.sign)
+            done = i + 1
             # brakes released from the cycle the drive reports RUNNING; held again on loss
             if not held:
-                self.plant.step(tau_applied, self.tj)
+                self.plant.step(applied, self.tj)
+            cost[i] = clock() - c0
             if drive_lost:
                 break   # plant held; nobody to talk to
             if progress is not None and i % 100 == 0:
@@ -289,10 +324,42 @@ class Bench:
         if not drive_lost:   # leave the drive disabled
             self._cycle += 1
             self._cycle_io(task.duration, 0)
-        arrays = {k: np.asarray(v) for k, v in rec.items()}
         return RunRecord(
-            **arrays, joint_period=self.tj, task_period=self.scenario.controller.Ts,
+            **rec.arrays(done), joint_period=self.tj, task_period=self.scenario.controller.Ts,
             torque_limit=self.scenario.controller.torque_saturation, frames=self.frames,
             bench_e2e_errors=self.bench_e2e_errors, drive_e2e_errors=self.drive_e2e_errors,
             lost_replies=self.lost_replies, stop_reason=stop_reason,
-            wall_time_s=time.perf_counter() - wall0)
+            wall_time_s=time.perf_counter() - wall0, cycle_cost_ns=cost[:done])
+
+
+class _Recording:
+    """The RunRecord's signals, one row of Python numbers per cycle (a list append is the
+    cheapest thing per cycle), turned into the record's arrays once at the end."""
+
+    _COLUMNS = (("t", 1, float), ("q", 2, float), ("qdot", 2, float), ("tau_cmd", 2, float),
+                ("tau_applied", 2, float), ("drive_state", 1, np.int64),
+                ("force_normal", 1, float), ("force_desired", 1, float),
+                ("velocity_tangential", 1, float), ("velocity_desired", 1, float),
+                ("contact_force", 1, float), ("in_contact", 1, bool), ("tip", 2, float))
+
+    def __init__(self, n: int) -> None:
+        self.rows: list[tuple[float, ...]] = []
+
+    def sample(self, i: int, t: float, out: PlantOutputs, m: SensorReading,
+               tau_cmd: tuple[float, float], tau_applied: tuple[float, float], state: int,
+               f_d: float, v_d: float, sign: float) -> None:
+        q, qd, tip = out.q, out.qdot, out.tip_position
+        self.rows.append((t, float(q[0]), float(q[1]), float(qd[0]), float(qd[1]),
+                          tau_cmd[0], tau_cmd[1], tau_applied[0], tau_applied[1], state,
+                          m.normal_force, f_d, sign * float(out.tangent @ out.tip_velocity), v_d,
+                          out.contact_force, out.in_contact, float(tip[0]), float(tip[1])))
+
+    def arrays(self, n: int) -> dict[str, np.ndarray]:
+        """The first n samples (a run cut short has fewer than the task's)."""
+        table = np.array(self.rows[:n], dtype=float).reshape(-1, 18)
+        arrays, col = {}, 0
+        for name, width, dtype in self._COLUMNS:
+            block = table[:, col:col + width]
+            arrays[name] = (block[:, 0] if width == 1 else block.copy()).astype(dtype)
+            col += width
+        return arrays

@@ -18,6 +18,7 @@ import drivecore
 from hil.bench.lockstep import Bench, BenchTiming, RunRecord
 from hil.bench.firmware_config import RunVariant, firmware_config
 from hil.bench.in_process_drive import InProcessDrive
+from hil.bench.sync_bus import SynchronousBus
 from hil.experiments.figures import force_figure, torque_figure, velocity_figure
 from hil.experiments.metrics import run_metrics
 from hil.experiments.records import save_bus_log, save_signals
@@ -29,14 +30,26 @@ VARIANTS = (RunVariant("deadbeat", "deadbeat"), RunVariant("continuous", "contin
 def run_loopback(scenario: Scenario, variant: RunVariant, *, precision: str = "f32",
                  timing: BenchTiming | None = None,
                  progress: Callable[[float], None] | None = None) -> RunRecord:
-    """One run with the firmware in this process on a python-can virtual bus."""
+    """One run with the firmware in this process, called synchronously through a python-can
+    bus (hil.bench.sync_bus): real frames, no thread hand-off."""
     fw = drivecore.load(precision)  # type: ignore[arg-type]
     cfg = firmware_config(fw, scenario, variant)
-    channel = f"hdc-loopback-{id(cfg)}"
+    drive = InProcessDrive(None, cfg, fw)
+    with SynchronousBus(drive, channel="hdc-loopback") as bench_bus:
+        return Bench(scenario, bench_bus, timing=timing).run(progress)
+
+
+def run_on_virtual_bus(scenario: Scenario, variant: RunVariant = VARIANTS[0]) -> RunRecord:
+    """The same run the way the bench did it before the synchronous bus: python-can's virtual
+    interface (a deep copy and a queue per frame) and the firmware served by its own thread.
+    For the benchmark's side-by-side figure and the test that the wire changes nothing."""
+    fw = drivecore.load("f32")
+    cfg = firmware_config(fw, scenario, variant)
+    channel = f"hdc-virtual-{id(cfg)}"
     with can.Bus(interface="virtual", channel=channel, receive_own_messages=False) as bench_bus, \
             can.Bus(interface="virtual", channel=channel, receive_own_messages=False) as fw_bus, \
             InProcessDrive(fw_bus, cfg, fw):
-        return Bench(scenario, bench_bus, timing=timing).run(progress)
+        return Bench(scenario, bench_bus).run()
 
 
 def _progress(label: str) -> Callable[[float], None]:
@@ -92,11 +105,39 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario TOML")
     ap.add_argument("--out", type=Path, default=Path("out/paper"), help="output directory")
     args = ap.parse_args(argv)
-    scenario = load_scenario(args.scenario)
+    from hil.bench.firmware_config import BenchConfigError
+    from hil.bench.in_process_drive import FirmwareError
+    from hil.bench.lockstep import BenchError
+    from hil.scenario import ScenarioError
+    try:   # the scenario, then the firmware's verdict on both runs, before either runs
+        scenario = load_scenario(args.scenario)
+        fw = drivecore.load("f32")
+        for v in VARIANTS:
+            firmware_config(fw, scenario, v)
+    except ScenarioError as e:           # its message names the file
+        print(f"{ap.prog}: {e}", file=sys.stderr)
+        return 2
+    except BenchConfigError as e:
+        print(f"{ap.prog}: --scenario {args.scenario}: {e}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as e:       # the firmware library is not built
+        print(f"{ap.prog}: {e}", file=sys.stderr)
+        return 2
     print(f"Running {scenario.title or args.scenario} (loopback: firmware in-process, CAN frames "
           "on a python-can virtual bus)")
-    records = {v.name: run_loopback(scenario, v, progress=_progress(v.name)) for v in VARIANTS}
-    metrics = write_outputs(args.out, records)
+    try:
+        records = {v.name: run_loopback(scenario, v, progress=_progress(v.name)) for v in VARIANTS}
+    except (FirmwareError, BenchConfigError) as e:
+        print(f"\n{ap.prog}: --scenario {args.scenario}: {e}", file=sys.stderr)
+        return 2
+    except BenchError as e:
+        print(f"\n{ap.prog}: the run failed: {e}", file=sys.stderr)
+        return 1
+    try:
+        metrics = write_outputs(args.out, records)
+    except OSError as e:
+        print(f"{ap.prog}: cannot write the outputs to --out {args.out}: {e}", file=sys.stderr)
+        return 2
     print(summary(metrics, records))
     print(f"Figures, records, bus logs and metrics.json in {args.out}/")
     return 0
