@@ -34,7 +34,7 @@ LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS)
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
 
-.PHONY: all native venv test demo robustness hil-vcan vm-deps firmware-arm bench clean check-no-malloc
+.PHONY: all native venv test demo robustness hil-vcan vm-deps firmware-arm bench clean check-no-malloc realtime
 
 all: native venv
 
@@ -109,6 +109,12 @@ vm-deps:
 # The dead-beat task on plants unlike the nominal model (masses +-30 %, 2 kg payload).
 robustness: native venv
 	$(VPY) -m hil.experiments.robustness
+
+# Real time on this host (no SocketCAN needed): the drive on its own 1 kHz timer and the
+# follower, two processes on a python-can udp_multicast bus; the paper task, then a 60 s
+# soak. Latency percentiles, deadline misses and metrics are printed, never asserted.
+realtime: native venv
+	$(VPY) -m hil.bench.realtime --out out/realtime --soak-s 60
 
 # Speed figures, side by side in one run (printed, never asserted).
 bench: native venv $(NATIVE)/core_bench

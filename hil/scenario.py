@@ -208,7 +208,11 @@ _FRICTION_KEYS = {
     "coefficient": _f(0.0, 2.0, default=0.2),
     "v_eps": _f(0.0, 1.0, "m/s", default=1.0e-3, lo_open=True),
 }
-_SIMULATION_KEYS = {"dt": _f(0.0, 1.0e-4, "s", default=1.0e-4, lo_open=True)}
+# The plant's step: below 1 us a run takes over 100 times as long as at the default 1e-4 s
+# (which resolves the paper's sensor, 632 rad/s), and 1e-9 s never ends in practice.
+_SIMULATION_KEYS = {"dt": _f(1.0e-6, 1.0e-4, "s", default=1.0e-4)}
+# The longest run the bench takes: the longest task (3600 s) at the default step.
+MAX_PLANT_STEPS = 36_000_000
 _TASK_KEYS = {
     "duration": _f(0.0, 3600.0, "s", default=1.5, lo_open=True),
     "start_point": _v(2, -100.0, 100.0, "m", default=(0.5, 0.3)),
@@ -362,6 +366,12 @@ def _multiple(a: float, b: float) -> bool:
 def _cross_checks(arm: ArmParams, sensor: SensorParams, surface: SurfaceBase,
                   sim: SimulationParams, task: TaskSpec, ctrl: ControllerSpec) -> None:
     dt = sim.dt
+    steps = task.duration / dt
+    if steps > MAX_PLANT_STEPS:
+        raise ScenarioError(
+            f"[task] duration = {task.duration!r} s at [simulation] dt = {dt!r} s is {steps:.3g} "
+            f"plant steps; at most {MAX_PLANT_STEPS:,} (3600 s at dt = 1e-4 s): shorten the "
+            f"task to <= {MAX_PLANT_STEPS * dt:g} s or raise dt")
     for label, value in (("[task] duration", task.duration), ("[controller] task_delay", ctrl.task_delay),
                          ("[controller] Ts / joint_ratio", ctrl.joint_period)):
         if not _multiple(value, dt):
@@ -430,6 +440,14 @@ def load_scenario(path: str | Path = DEFAULT_SCENARIO) -> Scenario:
             doc = tomllib.load(fh)
     except FileNotFoundError:
         raise ScenarioError(f"scenario file {str(path)!r} not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{path} is a directory: give a scenario .toml file (e.g. "
+                            f"{DEFAULT_SCENARIO.name} in hil/scenarios)") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a text file (the byte at offset {exc.start} is not "
+                            "UTF-8); a scenario is TOML text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     return parse_scenario(doc, source=str(path))

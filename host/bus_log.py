@@ -40,9 +40,13 @@ STATE_SIGNAL = "drive_state"
 STATE_SOURCES = ("DRIVE_STATUS", "TORQUE_CMD")   # frames that carry the drive state
 STATUS_MESSAGE = "DRIVE_STATUS"
 NON_FINITE = "NON_FINITE"                         # reject key of a frame with a NaN/inf value
+# Timestamps are seconds (a Unix time or since the recording started). Beyond 2^32 s (the year
+# 2106 as a Unix time) a float64 no longer resolves a microsecond, and the frames of one cycle
+# would share an instant: such a log is refused, as are NaN and infinite stamps.
+MAX_TIMESTAMP_S = float(2**32)
 
 __all__ = [
-    "BusLogError", "LogFileNotFound", "UnsupportedLogFormat", "NoDriveFrames",
+    "BusLogError", "LogFileNotFound", "UnsupportedLogFormat", "NoDriveFrames", "BadTimestamp",
     "Series", "StateChange", "FaultChange", "BusLoad", "RunLog",
     "read_bus_log", "decode_messages", "supported_suffixes",
     "drive_state_names", "state_name", "fault_bit_names", "fault_names",
@@ -64,6 +68,10 @@ class UnsupportedLogFormat(BusLogError, ValueError):
 
 class NoDriveFrames(BusLogError):
     """The log holds no frame sent by the drive: not a recording of this drive's bus."""
+
+
+class BadTimestamp(BusLogError, ValueError):
+    """A frame's timestamp is not a time (NaN, infinite, or too large to resolve 1 us)."""
 
 
 # ----------------------------------------------------------------------------- names
@@ -294,6 +302,16 @@ def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,
             stop()
 
 
+def _check_timestamp(msg: can.Message, number: int, source: str) -> None:
+    """BadTimestamp unless frame `number` (1 = the first) has a usable time stamp."""
+    stamp = float(msg.timestamp)
+    if not abs(stamp) <= MAX_TIMESTAMP_S:      # NaN fails this too
+        raise BadTimestamp(
+            f"{source}: frame {number} has the timestamp {stamp!r}: a log's timestamps must be "
+            f"finite seconds within +-{MAX_TIMESTAMP_S:.0f} (2^32, where a float64 still "
+            "resolves 1 us): re-record, or correct the timestamps in the file")
+
+
 def _is_protocol_frame(msg: can.Message) -> bool:
     return not (msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame or msg.is_fd)
 
@@ -332,6 +350,7 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
 
     for msg in messages:
         total += 1
+        _check_timestamp(msg, total, source)
         if t0 is None:
             t0 = float(msg.timestamp)
         t = float(msg.timestamp) - t0

@@ -1,4 +1,4 @@
-"""hdcon: the tuning console of the hybrid drive.
+r"""hdcon: the tuning console of the hybrid drive.
 
     hdcon --interface loopback                      # the built-in bench: no CAN needed
     hdcon --interface socketcan --channel vcan0     # the firmware process, or a board
@@ -13,21 +13,22 @@ from __future__ import annotations
 
 import argparse
 import cmd
+import math
 import os
 import shlex
 import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, NoReturn, TextIO
 
 import can
 
 from .connection import LOOPBACK, Connection, ConnectionProblem, interfaces, open_connection
-from .drive_client import DriveClient, DriveError
+from .drive_client import DriveClient, DriveError, ParamRefused
 from protocol.parameter_table import load_trace_signals
-from .parameters import (ParamValueError, UnknownParameter, all_params, by_name, format_value,
-                         names, parse_value, range_text)
+from .parameters import (ParamSpec, ParamValueError, UnknownParameter, all_params, by_name,
+                         format_value, names, parse_number, parse_value, range_text)
 from .trace_capture import output_kind, parse_setup, parse_trigger, write_capture
 
 HISTORY = Path.home() / ".hdcon_history"
@@ -40,6 +41,28 @@ class UsageError(ValueError):
     pass
 
 
+# What the drive's store_state means for the person at the console; for the states that latch
+# FAULT STORE at boot also what to do while the drive refuses to arm.
+STORE_TEXT = {
+    "defaults": "defaults (the store is erased, or `defaults` was restored)",
+    "loaded": "loaded from the store",
+    "saved": "saved in the store",
+    "no_store": "from the drive's configuration (it has no store: `save` is refused)",
+    "rejected": "REJECTED: the stored set (store #{seq}) does not fit this firmware's table or "
+                "could not be read, so the defaults run",
+    "corrupt": "CORRUPT: no stored copy is valid (a flash error, or a save cut short), so the "
+               "saved tuning is lost and the defaults run",
+    "recovered": "RECOVERED: one stored copy is damaged; the drive runs the other, store #{seq}, "
+                 "which may be older than your last save (`list changed` shows it)",
+}
+STORE_TODO = {
+    "rejected": "`clear` to run the defaults, or set what you need and `save`",
+    "corrupt": "`clear` to run the defaults, or set the tuning again (`load FILE` of a `dump`) "
+               "and `save`",
+    "recovered": "`clear` to run it, or set what is missing and `save`",
+}
+
+
 def _args(line: str) -> list[str]:
     try:
         return shlex.split(line)
@@ -48,12 +71,11 @@ def _args(line: str) -> list[str]:
 
 
 def _seconds(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise UsageError(f"{text!r} is not a number of seconds") from None
-    if not v > 0:
-        raise UsageError("the duration must be > 0 s")
+    v = parse_number(text)
+    if v is None:
+        raise UsageError(f"{text!r} is not a number of seconds")
+    if not 0 < v < math.inf:
+        raise UsageError("the duration must be a finite number of seconds > 0")
     return v
 
 
@@ -132,15 +154,30 @@ class Console(cmd.Cmd):
             self.say("the drive answers but sends no DRIVE_STATUS: is a cycle master (the "
                      "plant or the bench) on the bus?")
             st = {"fault_bits": 0}
-        origin = format_value(by_name("store_state"), self.client.read(by_name("store_state")))
-        seq = int(self.client.read(by_name("store_sequence")))
+        origin, seq, advice = self._store_state(int(st["fault_bits"]))
         self.say(f"connected: {self.conn.description}; drive {self.client.state() or '?'}, "
                  f"parameter table 0x{tid:04X}, parameters: {origin}"
                  + (f" (store #{seq})" if seq else ""))
+        if advice:
+            self.say(f"  parameters {advice}")
         if int(st["fault_bits"]):
             self.say(f"  latched faults: {', '.join(self._faults(int(st['fault_bits'])))}")
             self._explain_faults(int(st["fault_bits"]))
         return True
+
+    def _store_state(self, fault_bits: int) -> tuple[str, int, str]:
+        """store_state, store_sequence, and for a store that lost or may have lost the saved
+        set what it means, and while FAULT STORE is latched what to do ('' otherwise)."""
+        from protocol.parameter_table import load_faults
+        origin = format_value(by_name("store_state"), self.client.read(by_name("store_state")))
+        seq = int(self.client.read(by_name("store_sequence")))
+        if origin not in STORE_TODO:
+            return origin, seq, ""
+        text = STORE_TEXT[origin].format(seq=seq)
+        store = next((f.mask for f in load_faults() if f.name == "STORE"), 0)
+        if fault_bits & store:
+            text += f"; the drive will not arm until you answer it: {STORE_TODO[origin]}"
+        return origin, seq, text
 
     def _faults(self, bits: int) -> list[str]:
         from .bus_log import fault_names
@@ -162,6 +199,9 @@ class Console(cmd.Cmd):
         st = self.client.wait_status(1.5)
         self.say(f"state {self.client.state()}  faults {', '.join(self._faults(int(st['fault_bits'])))}")
         self._explain_faults(int(st["fault_bits"]))
+        origin, seq, advice = self._store_state(int(st["fault_bits"]))
+        self.say(f"parameters {advice or STORE_TEXT.get(origin, origin)}"
+                 + (f" (store #{seq})" if seq and not advice else ""))
         self.say(f"drive E2E errors {int(st['e2e_errors'])}  deadline misses "
                  f"{int(st['deadline_misses'])}  longest joint tick {st['joint_tick_time']:.1f} us  "
                  f"host E2E rejects {self.client.host_e2e_rejects}")
@@ -330,8 +370,10 @@ class Console(cmd.Cmd):
         self.say(f"dumped {len(values)} parameters ({changed} not at their default) -> {args[0]}")
 
     def do_load(self, line: str) -> None:
-        """load FILE: write a `dump` file's parameters to the drive. The whole file is checked
-        first (nothing is written if one entry is bad); locked parameters need IDLE."""
+        """load FILE: write a `dump` file's parameters to the drive, all or none. The whole
+        file is checked first (nothing is written if one entry is bad); locked parameters need
+        IDLE. If the drive refuses an entry (after the others, in case it only needed them),
+        what was written is put back, last first, and nothing of the file stays applied."""
         from .parameter_file import read_dump
         args = _args(line)
         if len(args) != 1:
@@ -346,13 +388,67 @@ class Console(cmd.Cmd):
         if locked and state not in ("IDLE", "FAULT", "ESTOP"):
             raise UsageError(f"the drive is {state}: {', '.join(locked)} are locked; "
                              "`disarm` (or `run stop`) first; nothing was written")
-        for p, v in todo:
-            self.client.write(p, v)
+        unsaved_before = self.unsaved
+        written, refused = self._write_all(todo)
+        if refused:      # raises: what the drive refused, and what was put back
+            self._roll_back(written, have, refused, unsaved_before)
+        for p, v in written:
             self.say(f"  {p.name}: {format_value(p, have[p])} -> {format_value(p, v)}")
-        if todo:
-            self.unsaved = True
         self.say(f"loaded {len(todo)} changed of {len(pairs)} parameters"
                  + (" (not saved: `save` to keep them)" if todo else ""))
+
+    def _write_all(self, todo: list[tuple[ParamSpec, float]]
+                   ) -> tuple[list[tuple[ParamSpec, float]], dict[ParamSpec, ParamRefused]]:
+        """Write each entry; one the drive refuses is tried again after the others (ts may
+        need joint_ratio's new value first) until a round writes nothing more. Returns what
+        was written, in order, and the refusals left."""
+        written: list[tuple[ParamSpec, float]] = []
+        pending = list(todo)
+        refused: dict[ParamSpec, ParamRefused] = {}
+        while pending:
+            refused = {}
+            for p, v in pending:
+                try:
+                    self.client.write(p, v)
+                except ParamRefused as e:
+                    refused[p] = e
+                    continue
+                except DriveError as e:      # no answer: the write may have been taken
+                    self.unsaved = True
+                    return written + [(p, v)], {p: ParamRefused("NO_ANSWER", f"{p.name}: {e}")}
+                except KeyboardInterrupt:    # Ctrl-C: all or none holds for it too
+                    self.unsaved = True
+                    return written + [(p, v)], {p: ParamRefused("INTERRUPTED",
+                                                                "the load was interrupted")}
+                written.append((p, v))
+                self.unsaved = True
+            if len(refused) == len(pending):
+                break
+            pending = [(p, v) for p, v in pending if p in refused]
+        return written, refused
+
+    def _roll_back(self, written: list[tuple[ParamSpec, float]], have: dict[ParamSpec, float],
+                   refused: dict[ParamSpec, ParamRefused], unsaved_before: bool) -> NoReturn:
+        """Put back, last written first, what a refused load wrote (each step returns to a set
+        the drive had accepted), then raise the refusal; names what could not be put back."""
+        why = "; ".join(str(e) for e in refused.values())
+        stuck = []
+        for p, _ in reversed(written):
+            try:
+                self.client.write(p, have[p])
+            except DriveError as e:
+                stuck.append(f"{p.name} ({e})")
+        if stuck:
+            self.unsaved = True
+            raise DriveError(f"load stopped: {why}; rolling back failed, these "
+                             f"may hold the file's value: {', '.join(stuck)}; `get` them, and "
+                             "do not `save` until they are right")
+        if written:
+            self.say(f"rolled back {len(written)} written parameter(s): "
+                     + ", ".join(p.name for p, _ in reversed(written)))
+        self.unsaved = unsaved_before     # the drive holds exactly what it held before
+        raise DriveError(f"load stopped: {why}; nothing of the file was applied, the "
+                         "drive has its values from before")
 
     # ------------------------------------------------------------ live views
     def _tracker(self) -> Any:
@@ -756,6 +852,8 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from hil.bench.firmware_config import BenchConfigError
+    from hil.bench.in_process_drive import FirmwareError
     from hil.scenario import ScenarioError, load_scenario
     args = parser().parse_args(argv)
     if args.interface == LOOPBACK and args.channel is not None:
@@ -771,14 +869,18 @@ def main(argv: list[str] | None = None) -> int:
         args.channel = "vcan0"
     try:
         scenario = load_scenario(args.scenario)   # a bad task file fails before a bus is opened
-    except (ScenarioError, OSError) as e:
-        print(f"hdcon: --scenario {args.scenario}: {e}", file=sys.stderr)
+    except ScenarioError as e:       # what is wrong, and the file's name
+        print(f"hdcon: --scenario: {e}", file=sys.stderr)
         return 2
     try:
         conn = open_connection(args.interface, args.channel, bitrate=args.bitrate,
                                scenario=args.scenario, store=args.store, speed=args.speed)
     except ConnectionProblem as e:
         print(f"hdcon: {e}", file=sys.stderr)
+        return 2
+    except (BenchConfigError, FirmwareError) as e:    # the loopback drive refuses the task
+        print(f"hdcon: --scenario {args.scenario}: the loopback bench's drive refuses it: {e}",
+              file=sys.stderr)
         return 2
     console = Console(conn, args.scenario, loaded=scenario)
     try:

@@ -7,7 +7,14 @@ trace buffer, and a stream of decoded frames for monitors and recorders.
     client.command("ARM")
 
 Every request waits for its answer; a drive that does not answer raises DriveNotAnswering
-with what to check, a refusal raises ParamRefused with the drive's reason in words."""
+with what to check, a refusal raises ParamRefused with the drive's reason in words.
+
+Requests are numbered (protocol/README.md, "Request numbers"): DRIVE_COMMAND, PARAM_REQUEST
+and TRACE_READ carry a request number (sequence * 16 + E2E counter) that the drive takes only
+if it is newer than the last it accepted, so a replayed frame never acts. The client resumes
+after the drive's last number (a STALE answer, or the info parameters drive_command_number and
+trace_read_number), takes a PARAM_RESPONSE only if it names the request (number and op), and
+resends a request whose answer was lost with a new number."""
 from __future__ import annotations
 
 import queue
@@ -30,7 +37,13 @@ PARAM_STATUS = choices("PARAM_RESPONSE", "status")
 TRACE_STATES = choices("TRACE_STATUS", "state")
 TRACE_RESULTS = choices("TRACE_STATUS", "result")
 TRACE_MODES = choices("TRACE_TRIGGER", "mode")
+PARAM_OPS = {name: number for number, name in choices("PARAM_REQUEST", "op").items()}
 NO_STORE = -1.0  # PARAM_RESPONSE.value of SAVE on a drive without a store
+# The request streams and, for those the drive does not answer STALE with its number, the info
+# parameter that holds it.
+NUMBERED = ("DRIVE_COMMAND", "PARAM_REQUEST", "TRACE_READ")
+LAST_NUMBER_PARAM = {"DRIVE_COMMAND": "drive_command_number", "TRACE_READ": "trace_read_number"}
+STALE_RESYNCS = 2  # resumptions after a STALE answer per request (another host, a restart)
 
 CHECKS = ("check that the drive is powered and running on this bus (hdc-drive on the same "
           "channel, or the board's CAN wired with 120 ohm termination at 1 Mbit/s)")
@@ -81,7 +94,7 @@ class DriveClient:
         self.timeout = timeout
         self.retries = retries
         self.proto = Protocol()
-        self._lock = threading.Lock()        # one request at a time
+        self._lock = threading.RLock()       # one request at a time (a resync reads inside one)
         self._enc_lock = threading.Lock()
         self._params: queue.Queue[Received] = queue.Queue()
         self._trace: queue.Queue[Received] = queue.Queue()
@@ -92,6 +105,13 @@ class DriveClient:
         self.host_e2e_rejects = 0
         self.listener_errors: list[str] = []
         self._status_event = threading.Event()
+        # next request number per numbered stream; None: read where the drive is first
+        # (PARAM_REQUEST learns it from a STALE answer instead)
+        self._next_number: dict[str, int | None] = {n: None for n in NUMBERED}
+        self._next_number["PARAM_REQUEST"] = 0
+        self._number_modulus = {
+            n: 1 << (self.proto.message(n).get_signal_by_name("sequence").length + 4)
+            for n in NUMBERED}
         self._raw_only = {self.proto.message(n).frame_id
                           for n in ("SYNC", "JOINT1_MEAS", "JOINT2_MEAS")}
         self.decode_all = False   # set while a view needs the joint frames (the monitor)
@@ -146,8 +166,38 @@ class DriveClient:
     def send(self, name: str, signals: dict[str, object]) -> None:
         """Encode and send one frame; listeners see it too (as candump would), so monitors and
         recordings hold the host's own set-points and commands."""
+        if name in NUMBERED:
+            self._send_numbered(name, signals)
+            return
         with self._enc_lock:
             msg = self.proto.encode(name, signals)
+        self._transmit(name, msg)
+
+    def _send_numbered(self, name: str, signals: dict[str, object]) -> int:
+        """Send a frame of a request stream with the next request number; returns the number.
+        The number's low 4 bits are the E2E counter, its high bits the `sequence` signal."""
+        with self._enc_lock:
+            number = self._next_number[name]
+            if number is None:
+                raise DriveError(f"no request number for {name} yet (internal: resync first)")
+            number %= self._number_modulus[name]
+            self.proto.sender(name).counter = number & 0x0F
+            msg = self.proto.encode(name, {**signals, "sequence": number >> 4})
+            self._next_number[name] = number + 1
+        self._transmit(name, msg)
+        return number
+
+    def _resume_after(self, name: str, last: int) -> None:
+        """The drive's last accepted number of a stream: continue right after it."""
+        with self._enc_lock:
+            self._next_number[name] = (int(last) + 1) % self._number_modulus[name]
+
+    def _sync_number(self, name: str, force: bool = False) -> None:
+        """Read where the drive's numbering of a stream is (a replayed frame cannot move it)."""
+        if force or self._next_number[name] is None:
+            self._resume_after(name, int(self.read(by_name(LAST_NUMBER_PARAM[name]))))
+
+    def _transmit(self, name: str, msg: can.Message) -> None:
         try:
             self.bus.send(msg)
         except can.CanError as e:
@@ -190,33 +240,54 @@ class DriveClient:
         return state
 
     def command(self, name: str) -> None:
-        """DRIVE_COMMAND: DISARM, ARM, START or CLEAR_FAULT."""
-        self.send("DRIVE_COMMAND", {"command": name, "argument": 0})
+        """DRIVE_COMMAND: DISARM, ARM, START or CLEAR_FAULT (numbered after the drive's last)."""
+        with self._lock:
+            self._sync_number("DRIVE_COMMAND")
+            self._send_numbered("DRIVE_COMMAND", {"command": name})
 
     def estop(self, reason: str = "HOST_SOFTWARE") -> None:
         self.send("EMERGENCY_STOP", {"reason": reason})
 
     # ------------------------------------------------------------ parameters
     def _request(self, op: str, pid: int, value: float) -> Received:
+        """One parameter request and the answer that names it (its number and op): a late
+        answer to an earlier request is never taken for this one. A lost answer is resent with
+        a new number; a STALE answer (the drive accepted newer numbers: another host, or this
+        one restarted) resumes after the drive's number and sends again."""
         with self._lock:
-            for _ in range(self.retries + 1):
+            tries = resyncs = 0
+            while tries <= self.retries:
                 while not self._params.empty():
                     self._params.get_nowait()
-                self.send("PARAM_REQUEST", {"op": op, "param_id": pid, "value": value})
+                number = self._send_numbered("PARAM_REQUEST",
+                                             {"op": op, "param_id": pid, "value": value})
+                stale = False
                 deadline = time.monotonic() + self.timeout
                 while (left := deadline - time.monotonic()) > 0:
                     try:
                         rx = self._params.get(timeout=left)
                     except queue.Empty:
                         break
-                    if op in ("SAVE", "RESTORE_DEFAULTS") or int(rx.signals["param_id"]) == pid:
-                        return rx
+                    if (int(rx.signals["request"]) != number & 0xFFF
+                            or int(rx.signals["op"]) != PARAM_OPS[op]):
+                        continue  # the answer to another request
+                    if PARAM_STATUS.get(int(rx.signals["status"])) == "STALE":
+                        self._resume_after("PARAM_REQUEST", int(rx.signals["value"]))
+                        stale = True
+                        break
+                    return rx
+                if stale:
+                    if resyncs == STALE_RESYNCS:   # someone keeps numbering past us
+                        raise self._refusal(rx, None, None)
+                    resyncs += 1
+                    continue
+                tries += 1
         raise DriveNotAnswering(f"no PARAM_RESPONSE to {op} within {self.timeout:g} s "
                                 f"({self.retries + 1} tries): {CHECKS}")
 
     def _refusal(self, rx: Received, spec: ParamSpec | None, value: float | None) -> ParamRefused:
         status = PARAM_STATUS.get(int(rx.signals["status"]), str(rx.signals["status"]))
-        name = spec.name if spec else f"parameter {int(rx.signals['param_id'])}"
+        name = spec.name if spec else "the request"
         v = rx.signals["value"]
         text = {
             "UNKNOWN_PARAM": f"the drive has no {name}: its firmware was built with another "
@@ -235,6 +306,8 @@ class DriveClient:
                               f"{_status_name_of_core(int(v))}" if value is not None else
                               f"invalid configuration: {_status_name_of_core(int(v))}",
             "BAD_OP": "the drive does not know this operation",
+            "STALE": "the drive keeps taking newer requests from elsewhere: is a second "
+                     "console or a replay tool on this bus?",
         }.get(status, f"refused: {status}")
         return ParamRefused(status, text)
 
@@ -283,18 +356,35 @@ class DriveClient:
 
     # ------------------------------------------------------------ trace
     def _trace_request(self, name: str, signals: dict[str, object]) -> dict[str, float]:
+        """A trace request and its TRACE_STATUS. TRACE_CONFIG and TRACE_TRIGGER carry no
+        request number: each goes right after a numbered TRACE_READ PREPARE, which lets the
+        drive take exactly one of them."""
         with self._lock:
+            if name != "TRACE_READ":
+                self._trace_exchange("TRACE_READ", {"op": "PREPARE", "start": 0, "count": 1})
+            return self._trace_exchange(name, signals)
+
+    def _trace_exchange(self, name: str, signals: dict[str, object]) -> dict[str, float]:
+        self._sync_number("TRACE_READ")
+        for _ in range(STALE_RESYNCS + 1):
             while not self._trace.empty():
                 self._trace.get_nowait()
             self.send(name, signals)
-            deadline = time.monotonic() + self.timeout
-            while (left := deadline - time.monotonic()) > 0:
-                try:
-                    rx = self._trace.get(timeout=left)
-                except queue.Empty:
-                    break
-                if rx.name == "TRACE_STATUS":
-                    return rx.signals
+            st = self._next_trace_status()
+            if TRACE_RESULTS.get(int(st["result"])) != "STALE" or name != "TRACE_READ":
+                return st
+            self._sync_number("TRACE_READ", force=True)  # another host numbered after us
+        return st
+
+    def _next_trace_status(self) -> dict[str, float]:
+        deadline = time.monotonic() + self.timeout
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                rx = self._trace.get(timeout=left)
+            except queue.Empty:
+                break
+            if rx.name == "TRACE_STATUS":
+                return rx.signals
         raise DriveNotAnswering(f"no TRACE_STATUS within {self.timeout:g} s: {CHECKS}")
 
     def _trace_ok(self, st: dict[str, float], what: str) -> dict[str, float]:
@@ -303,7 +393,10 @@ class DriveClient:
             hint = {"BUSY": "a capture is running: `trace abort` first",
                     "BAD_ARGUMENT": "a setting is out of range (signals, decimation 1..1000, "
                                     "pretrigger 0..99 %, STEP needs a level > 0)",
-                    "NO_DATA": "nothing recorded there"}.get(result, result)
+                    "NO_DATA": "nothing recorded there",
+                    "STALE": "the drive took a newer trace request from elsewhere (a second "
+                             "console or a replay tool on this bus?); try again"}.get(result,
+                                                                                     result)
             raise DriveError(f"the drive refused {what}: {hint}")
         return st
 
@@ -368,6 +461,7 @@ class DriveClient:
                             int(st["trigger_sample"]), values.reshape(-1, channels))
 
     def _read_block(self, start: int, count: int, values: np.ndarray) -> int:
+        self._sync_number("TRACE_READ")
         for _ in range(self.retries + 2):
             while not self._trace.empty():
                 self._trace.get_nowait()
@@ -385,6 +479,8 @@ class DriveClient:
                         values[i] = rx.signals["value"]
                         seen += 1
                 elif rx.name == "TRACE_STATUS":
+                    if TRACE_RESULTS.get(int(rx.signals["result"])) == "STALE":
+                        self._sync_number("TRACE_READ", force=True)
                     break
             if seen == count:
                 return count

@@ -62,6 +62,14 @@ def read_dump(path: Path) -> tuple[list[tuple[ParamSpec, float]], list[str]]:
             doc = tomllib.load(f)
     except FileNotFoundError:
         raise ParameterFileError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ParameterFileError(f"{path} is a directory: give the dump file in it "
+                                 "(one written by `dump FILE`)") from None
+    except OSError as e:
+        raise ParameterFileError(f"{path}: cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise ParameterFileError(f"{path}: not a text file (the byte at offset {e.start} is "
+                                 "not UTF-8): a dump is TOML text written by `dump FILE`") from None
     except tomllib.TOMLDecodeError as e:
         raise ParameterFileError(f"{path}: not TOML: {e}") from None
     entries = doc.get("parameters")
@@ -73,9 +81,14 @@ def read_dump(path: Path) -> tuple[list[tuple[ParamSpec, float]], list[str]]:
                         f"console has 0x{table_id():04X}: loaded by name")
     problems = []
     pairs = {}
+    spelled: dict[ParamSpec, str] = {}     # the name each parameter was given under
     for name, raw in entries.items():
         try:
             p = by_name(name)
+            if p in spelled:               # names are read case-blind: RHO1 is rho1
+                raise ParamValueError(f"{p.name} is given twice ({spelled[p]!r} and {name!r}): "
+                                      "keep one")
+            spelled[p] = name
             if p.read_only:
                 raise ParamValueError(f"{p.name} is read-only")
             text = ("on" if raw else "off") if isinstance(raw, bool) else str(raw)

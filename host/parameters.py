@@ -4,14 +4,20 @@ before a value ever goes on the bus (the drive checks again)."""
 from __future__ import annotations
 
 import math
+import re
 
 from protocol.parameter_table import ParamSpec, f32, load_parameters, table_id
 
 __all__ = ["ParamSpec", "ParamValueError", "UnknownParameter", "by_name", "by_id", "names",
-           "parse_value", "format_value", "range_text", "table_id", "all_params"]
+           "parse_number", "parse_value", "format_value", "range_text", "table_id", "all_params"]
 
 _TRUE = {"1", "true", "on", "yes"}
 _FALSE = {"0", "false", "off", "no"}
+# A number as people type it in a shell or a TOML file: ASCII digits, an optional sign, point
+# and exponent. Python's float() also takes "8_0", full-width or Arabic-Indic digits, "nan"
+# and "infinity"; none of those is what a person means by a parameter value.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+F32_MAX = 3.4028234663852886e38      # the largest finite float32: what a value travels as
 
 
 class UnknownParameter(KeyError):
@@ -63,6 +69,12 @@ def range_text(p: ParamSpec) -> str:
     return f"{p.min:g} .. {p.max:g}{unit}"
 
 
+def parse_number(text: str) -> float | None:
+    """The value of a plain decimal number (ASCII digits, sign, point, exponent), else None."""
+    t = text.strip()
+    return float(t) if _NUMBER.fullmatch(t) else None
+
+
 def parse_value(p: ParamSpec, text: str) -> float:
     """The wire value of what a person typed: a number, an enum name, on/off."""
     t = text.strip()
@@ -79,12 +91,13 @@ def parse_value(p: ParamSpec, text: str) -> float:
         if t.lower() in _FALSE:
             return 0.0
         raise ParamValueError(f"{p.name} takes on or off, not {text!r}")
-    try:
-        v = float(t)
-    except ValueError:
-        raise ParamValueError(f"{p.name} takes a number in {range_text(p)}, not {text!r}") from None
-    if not math.isfinite(v):
-        raise ParamValueError(f"{p.name} takes a finite number in {range_text(p)}")
+    v = parse_number(t)
+    if v is None:
+        raise ParamValueError(f"{p.name} takes a number in {range_text(p)} (digits 0-9, "
+                              f"optional sign, point and exponent), not {text!r}")
+    if not math.isfinite(v) or abs(v) > F32_MAX:
+        # refused before the float32 rounding, which cannot hold it (1e39)
+        raise ParamValueError(f"{p.name} = {t} is out of range: {range_text(p)}")
     if p.is_integer and v != int(v):
         raise ParamValueError(f"{p.name} is a whole number ({range_text(p)}), not {text!r}")
     v = f32(v)

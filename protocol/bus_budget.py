@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from cantools.database.can import Database
 
-from protocol.codec import load_database
+from protocol.dbc import load_database
 
 LOAD_LIMIT = 0.60
 CYCLE_MASTER = "SYNC"

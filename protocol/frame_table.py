@@ -18,7 +18,7 @@ if str(REPO) not in sys.path:
 from cantools.database.can import Database  # noqa: E402
 from cantools.database.can import Message, Signal  # noqa: E402
 
-from protocol.codec import e2e_config, load_database  # noqa: E402
+from protocol.dbc import e2e_config, load_database  # noqa: E402
 
 
 def _period(m: Message) -> str:

@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from protocol.codec import DBC_PATH, e2e_config, load_database  # noqa: E402
+from protocol.dbc import DBC_PATH, e2e_config, load_database  # noqa: E402
 
 DATABASE_NAME = "hdc_can"
 DEFAULT_OUT = REPO / "firmware" / "protocol" / "generated"
@@ -121,10 +121,15 @@ def _e2e_sources(dbc: Path) -> tuple[str, str]:
         cfg = e2e_config(m)
         ids_a, ids_b = (", ".join(f"0x{d:02X}u" for d in half)
                         for half in (cfg.data_ids[:8], cfg.data_ids[8:]))
-        entries.append(f"    /* {m.name}: data IDs, length, max delta counter */\n"
+        bits, window = cfg.sequence_bits, cfg.max_delta_sequence
+        sm = ", ".join(f"{v}u" for v in cfg.state_machine)
+        entries.append(f"    /* {m.name}: data IDs, length, max delta counter, sequence bits, "
+                       f"max delta sequence,\n       state machine (window, min ok / max error "
+                       f"init, valid, invalid) */\n"
                        f"    {{0x{m.frame_id:03X}u, {{{{{ids_a},\n"
                        f"               {ids_b}}},\n"
-                       f"              {cfg.length}u, {cfg.max_delta_counter}u}}}}")
+                       f"              {cfg.length}u, {cfg.max_delta_counter}u, {bits}u, "
+                       f"{window}u, {{{sm}}}}}}}")
     return (_E2E_H.format(ids=ids, count=len(messages)),
             _E2E_C.format(entries=",\n".join(entries)))
 

@@ -78,8 +78,9 @@ def _param(entry: dict, where: str) -> ParamSpec:
     where = f"{where} ({name})"
     if typ not in TYPES:
         raise TableError(f"{where}: type {typ!r} is not one of {TYPES}")
-    if not 0 <= pid <= 0xFFFF:
-        raise TableError(f"{where}: id {pid} does not fit PARAM_REQUEST.param_id (16 bits)")
+    if not 0 <= pid <= 0xFF:
+        raise TableError(f"{where}: id {pid} does not fit PARAM_REQUEST.param_id (8 bits, "
+                         "protocol/hdc.dbc): use a free id in 0..255")
     read_only = bool(entry.get("read_only", False))
     field = str(entry.get("field", ""))
     if not read_only and not (field.startswith("cfg.") or field.startswith("limits.")):

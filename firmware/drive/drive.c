@@ -16,12 +16,27 @@ static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v +
 static uint32_t sat_add32(uint32_t a, uint32_t b) { return a > 0xFFFFFFFFUL - b ? 0xFFFFFFFFUL : a + b; }
 static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
 
+/* n task periods in joint cycles, within the table's range of that limit: a ratio the core
+ * accepts must not give defaults that the drive then refuses (or that overflow). */
+static uint16_t task_periods(const hdc_config *cfg, uint32_t n, uint16_t id)
+{
+    const hdc_param_info *info = hdc_param_find(id);
+    const uint32_t cycles = n * (uint32_t)cfg->joint_ratio;
+    uint32_t lo = 1U, hi = 0xFFFFU;
+    if (info != 0) {
+        lo = (uint32_t)info->min;
+        hi = (uint32_t)info->max;
+    }
+    return (uint16_t)(cycles < lo ? lo : cycles > hi ? hi : cycles);
+}
+
 void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits)
 {
     limits->meas_hold_max = 3U;
-    limits->force_max_age = (uint16_t)(2U * cfg->joint_ratio);
-    limits->setpoint_max_age = (uint16_t)(5U * cfg->joint_ratio);
+    limits->force_max_age = task_periods(cfg, 2U, (uint16_t)HDC_PARAM_FORCE_MAX_AGE);
+    limits->setpoint_max_age = task_periods(cfg, 5U, (uint16_t)HDC_PARAM_SETPOINT_MAX_AGE);
     limits->sync_timeout_cycles = 5U;
+    limits->start_timeout = task_periods(cfg, 100U, (uint16_t)HDC_PARAM_START_TIMEOUT);
 }
 
 hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_drive_limits *limits)
@@ -41,7 +56,11 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->fault_bits = 0U;
     for (i = 0U; i < (unsigned)HDC_RX_COUNT; ++i) {
         (void)hdc_e2e_p02_rx_init(&drive->rx[i]);
+        (void)hdc_e2e_sm_init(&drive->sm[i]);
     }
+    drive->param_request = 0U;
+    drive->param_op = 0U;
+    drive->trace_granted = false;
     (void)hdc_e2e_p02_tx_init(&drive->tx_torque);
     (void)hdc_e2e_p02_tx_init(&drive->tx_status);
     (void)hdc_e2e_p02_tx_init(&drive->tx_sync);
@@ -76,6 +95,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->meas_missing_run = 0xFFFFU;
     drive->sync_missing_run = 0U;
     drive->start_requested = false;
+    drive->start_age = 0U;
     drive->e2e_errors = 0U;
     drive->value_rejects = 0U;
     drive->deadline_misses = 0U;
@@ -93,6 +113,7 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
     uint32_t length = 0U;
     uint32_t sequence = 0U;
     hdc_store_status st;
+    hdc_store_health health = HDC_STORE_HEALTH_EMPTY;
     if (drive == 0 || (drive->state != HDC_DRIVE_BOOT && drive->state != HDC_DRIVE_ESTOP)) {
         return; /* booted already */
     }
@@ -101,24 +122,50 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
         hdc_config cfg;
         hdc_drive_limits limits;
         hdc_params_defaults(&cfg, &limits);
-        st = hdc_store_load(store, payload, (uint32_t)sizeof payload, &length, &sequence);
+        st = hdc_store_load_checked(store, payload, (uint32_t)sizeof payload, &length,
+                                    &sequence, &health);
         if (st == HDC_STORE_OK) {
             const hdc_param_result r =
                 hdc_params_deserialise(payload, length, &cfg, &limits, 0, 0);
-            drive->store_origin =
-                r == HDC_PARAM_OK ? HDC_STORE_ORIGIN_LOADED : HDC_STORE_ORIGIN_REJECTED;
+            drive->store_origin = r != HDC_PARAM_OK ? HDC_STORE_ORIGIN_REJECTED
+                                  : health == HDC_STORE_HEALTH_RECOVERED
+                                      ? HDC_STORE_ORIGIN_RECOVERED
+                                      : HDC_STORE_ORIGIN_LOADED;
             drive->store_sequence = sequence;
+        } else if (st == HDC_STORE_EMPTY) {
+            /* erased: a new drive runs its defaults; damaged: defaults too, but the saved set
+             * is lost and the drive must say so, not pass for a new one */
+            drive->store_origin = health == HDC_STORE_HEALTH_CORRUPT ? HDC_STORE_ORIGIN_CORRUPT
+                                                                   : HDC_STORE_ORIGIN_DEFAULTS;
         } else {
-            /* empty: a new drive runs its defaults; unreadable: defaults, and it says so */
-            drive->store_origin =
-                st == HDC_STORE_EMPTY ? HDC_STORE_ORIGIN_DEFAULTS : HDC_STORE_ORIGIN_REJECTED;
+            drive->store_origin = HDC_STORE_ORIGIN_REJECTED; /* unreadable: defaults */
         }
         drive->cfg = cfg;
         drive->limits = limits;
     }
+    if (drive->store_origin == HDC_STORE_ORIGIN_REJECTED
+        || drive->store_origin == HDC_STORE_ORIGIN_CORRUPT
+        || drive->store_origin == HDC_STORE_ORIGIN_RECOVERED) {
+        /* not the saved set, or maybe not the newest: no ARM until someone has looked
+         * (CLEAR_FAULT, RESTORE_DEFAULTS or a good SAVE); the medium is left as it is */
+        drive->fault_bits = (uint16_t)(drive->fault_bits | (uint16_t)HDC_FAULT_STORE);
+        if (drive->state == HDC_DRIVE_BOOT) {
+            drive->state = HDC_DRIVE_FAULT;
+        }
+    }
     if (drive->state == HDC_DRIVE_BOOT) {
         drive->state = HDC_DRIVE_IDLE;
     } /* an emergency stop heard while booting stays latched, on the loaded parameters */
+}
+
+/* The user has decided which set runs (restored the defaults, or saved): the STORE fault is
+ * answered; a drive latched for nothing else is IDLE again. */
+static void store_fault_answered(hdc_drive *drive)
+{
+    drive->fault_bits = (uint16_t)(drive->fault_bits & (uint16_t)~(uint16_t)HDC_FAULT_STORE);
+    if (drive->state == HDC_DRIVE_FAULT && drive->fault_bits == 0U) {
+        drive->state = HDC_DRIVE_IDLE;
+    }
 }
 
 static void enter_fault(hdc_drive *drive, uint16_t bits)
@@ -170,6 +217,23 @@ static void protect_and_queue(hdc_drive *drive, uint32_t id, hdc_e2e_p02_tx_stat
     }
 }
 
+/* A torque as the wire's raw value, never beyond +-limit (tau_max, itself within the wire's
+ * range): rounding to the nearest 0.02 N m could put up to half a step above it (100.01 ->
+ * 100.02), so a value past the limit steps one raw unit towards zero. The check is the host's
+ * decoding (raw * 0.02 in double), so what the plant reads is within tau_max. tau1 and tau2
+ * have the same scale. */
+static int16_t torque_raw(real_t tau, real_t limit)
+{
+    const real_t lim = hdc_clamp(limit, HDC_R(0.0), TORQUE_WIRE_LIMIT);
+    int16_t raw = hdc_can_torque_cmd_tau1_encode((float)hdc_clamp(tau, -lim, lim));
+    if ((double)raw * 0.02 > (double)lim) {
+        raw = (int16_t)(raw - 1);
+    } else if ((double)raw * 0.02 < -(double)lim) {
+        raw = (int16_t)(raw + 1);
+    }
+    return raw;
+}
+
 static void send_torque(hdc_drive *drive, const real_t tau[])
 {
     struct hdc_can_torque_cmd_t msg;
@@ -178,11 +242,9 @@ static void send_torque(hdc_drive *drive, const real_t tau[])
     (void)hdc_can_torque_cmd_init(&msg);
     msg.drive_state = (uint8_t)drive->state;
     msg.cycle = drive->cycle;
-    /* only RUNNING commands torque; the clamp is the wire's range, tau_max is below it */
-    msg.tau1 = hdc_can_torque_cmd_tau1_encode(
-        running ? (float)hdc_clamp(tau[0], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
-    msg.tau2 = hdc_can_torque_cmd_tau2_encode(
-        running ? (float)hdc_clamp(tau[1], -TORQUE_WIRE_LIMIT, TORQUE_WIRE_LIMIT) : 0.0f);
+    /* only RUNNING commands torque, within tau_max after quantisation */
+    msg.tau1 = running ? torque_raw(tau[0], drive->cfg.sliding.tau_max[0]) : (int16_t)0;
+    msg.tau2 = running ? torque_raw(tau[1], drive->cfg.sliding.tau_max[1]) : (int16_t)0;
     protect_and_queue(drive, HDC_CAN_ID_TORQUE_CMD, &drive->tx_torque, data,
                       hdc_can_torque_cmd_pack(data, &msg, sizeof data));
 }
@@ -202,16 +264,67 @@ static void send_status(hdc_drive *drive)
                       hdc_can_drive_status_pack(data, &msg, sizeof data));
 }
 
-/* E2E check of one stream; a frame that fails is counted and not used. */
+/* The fault a cyclic stream's E2E state machine raises when it turns INVALID. */
+static uint16_t stream_fault(hdc_drive_rx_stream stream)
+{
+    switch (stream) {
+    case HDC_RX_SYNC:
+        return (uint16_t)HDC_FAULT_SYNC_LOST;
+    case HDC_RX_FORCE:
+        return (uint16_t)HDC_FAULT_FORCE_LOST;
+    case HDC_RX_SETPOINT:
+        return (uint16_t)HDC_FAULT_SETPOINT_LOST;
+    default:
+        return (uint16_t)HDC_FAULT_MEAS_LOST;
+    }
+}
+
+/* E2E check of one stream; a frame that fails is counted and not used. A cyclic stream's
+ * result also feeds its state machine (DBC E2E_WindowSize ...): a stream that turns INVALID
+ * (too many corrupted frames in the window, even if never enough in a row to go stale) is
+ * a lost stream for an armed or running drive. */
 static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
 {
-    const hdc_e2e_status_t st = hdc_e2e_p02_check(hdc_can_e2e_config(frame->id),
-                                                  &drive->rx[stream], frame->data, frame->dlc);
+    const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(frame->id);
+    const hdc_e2e_status_t st = hdc_e2e_p02_check(e2e, &drive->rx[stream], frame->data,
+                                                  frame->dlc);
+    if (e2e != 0 && e2e->sm.window_size != 0U
+        && hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID
+        && (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING)) {
+        enter_fault(drive, stream_fault(stream));
+    }
     if (!hdc_e2e_status_usable(st)) {
         drive->e2e_errors = sat_inc32(drive->e2e_errors);
         return false;
     }
     return true;
+}
+
+/* E2E check of a request stream (DBC E2E_MaxDeltaSequence): CRC, then the request number
+ * (sequence * 16 + counter) must be newer than the last accepted one. A frame that is not
+ * (a replay, a delayed copy) is counted and never acts. */
+static hdc_e2e_status_t check_request(hdc_drive *drive, hdc_drive_rx_stream stream,
+                                      const hdc_can_frame *frame, uint32_t sequence)
+{
+    const hdc_e2e_status_t st = hdc_e2e_p02_check_request(
+        hdc_can_e2e_config(frame->id), &drive->rx[stream], frame->data, frame->dlc, sequence);
+    if (!hdc_e2e_status_usable(st)) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors);
+    }
+    return st;
+}
+
+/* The request number a frame of a request stream carries. */
+static uint32_t request_number(const hdc_can_frame *frame, uint32_t sequence)
+{
+    return (sequence << 4) | (uint32_t)(frame->data[1] & 0x0FU);
+}
+
+/* A request with a good CRC that is not newer than the last accepted one: refused, with the
+ * last accepted number, so a host that restarted resumes after it. */
+static bool refused_as_stale(hdc_e2e_status_t st)
+{
+    return st == HDC_E2E_REPEATED || st == HDC_E2E_WRONG_SEQUENCE;
 }
 
 static void reject_value(hdc_drive *drive)
@@ -221,7 +334,11 @@ static void reject_value(hdc_drive *drive)
 
 static bool streams_fresh(const hdc_drive *drive)
 {
-    return drive->meas_missing_run == 0U && drive->force_age <= drive->limits.force_max_age;
+    /* fresh, and trusted by their E2E state machines */
+    return drive->meas_missing_run == 0U && drive->force_age <= drive->limits.force_max_age
+           && drive->sm[HDC_RX_JOINT1].state == HDC_E2E_SM_VALID
+           && drive->sm[HDC_RX_JOINT2].state == HDC_E2E_SM_VALID
+           && drive->sm[HDC_RX_FORCE].state == HDC_E2E_SM_VALID;
 }
 
 static void run_controller(hdc_drive *drive, bool joints_ok, hdc_command *cmd)
@@ -304,6 +421,12 @@ static void run_cycle(hdc_drive *drive)
         } else {
             enter_fault(drive, (uint16_t)HDC_FAULT_CONTROLLER);
         }
+    } else if (drive->state == HDC_DRIVE_ARMED && drive->start_requested) {
+        /* a START is for now, not for whenever a set-point turns up: it expires, refused */
+        drive->start_age = sat_inc16(drive->start_age);
+        if (drive->start_age >= drive->limits.start_timeout) {
+            enter_fault(drive, (uint16_t)HDC_FAULT_START_EXPIRED);
+        }
     }
     if (drive->state == HDC_DRIVE_RUNNING) {
         run_controller(drive, joints_ok, &cmd);
@@ -322,12 +445,12 @@ static void run_cycle(hdc_drive *drive)
 static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_drive_command_t msg;
-    if (!accept(drive, HDC_RX_DRIVE_COMMAND, frame)) {
-        return;
-    }
     if (hdc_can_drive_command_unpack(&msg, frame->data, frame->dlc) != 0) {
         reject_value(drive);
         return;
+    }
+    if (!hdc_e2e_status_usable(check_request(drive, HDC_RX_DRIVE_COMMAND, frame, msg.sequence))) {
+        return; /* not newer than the last command: a replay never acts */
     }
     switch (msg.command) {
     case HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE:
@@ -347,6 +470,7 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
     case HDC_CAN_DRIVE_COMMAND_COMMAND_START_CHOICE:
         if (drive->state == HDC_DRIVE_ARMED) {
             drive->start_requested = true;
+            drive->start_age = 0U; /* a new request waits its own start_timeout */
         } else {
             reject_value(drive);
         }
@@ -404,6 +528,10 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
         if (gap > 1U) {
             drive->deadline_misses = sat_add32(drive->deadline_misses, gap - 1U);
             bridge_lost_syncs(drive, gap - 1U);
+            /* lost periods passed for a waiting START too */
+            drive->start_age = (uint16_t)(gap - 1U > 0xFFFFU - (uint32_t)drive->start_age
+                                              ? 0xFFFFU
+                                              : (uint32_t)drive->start_age + gap - 1U);
         }
     }
     drive->cycle = msg.cycle;
@@ -500,17 +628,26 @@ static void on_setpoint(hdc_drive *drive, const hdc_can_frame *frame)
 
 /* ---- parameter service ------------------------------------------------------------------ */
 
-static void send_param_response(hdc_drive *drive, hdc_param_result status, uint16_t id,
-                                float value)
+/* An answer names its request (number and op, set by on_param_request): the host takes no
+ * other answer for it. The parameter is the one that request named. */
+static void queue_param_response(hdc_drive *drive, uint8_t status, float value)
 {
     struct hdc_can_param_response_t msg;
     uint8_t data[HDC_CAN_PARAM_RESPONSE_LENGTH];
     (void)hdc_can_param_response_init(&msg);
-    msg.status = (uint8_t)status;
-    msg.param_id = id;
+    msg.status = status;
+    msg.request = (uint16_t)(drive->param_request & 0x0FFFU);
+    msg.op = drive->param_op;
     msg.value = value;
     protect_and_queue(drive, HDC_CAN_ID_PARAM_RESPONSE, &drive->tx_param, data,
                       hdc_can_param_response_pack(data, &msg, sizeof data));
+}
+
+static void send_param_response(hdc_drive *drive, hdc_param_result status, uint16_t id,
+                                float value)
+{
+    (void)id; /* named by the request number */
+    queue_param_response(drive, (uint8_t)status, value);
 }
 
 /* Locked parameters, SAVE and RESTORE_DEFAULTS only while the arm is not under control (and
@@ -519,6 +656,45 @@ static bool settings_unlocked(const hdc_drive *drive)
 {
     return drive->state == HDC_DRIVE_IDLE || drive->state == HDC_DRIVE_FAULT
            || drive->state == HDC_DRIVE_ESTOP;
+}
+
+/* The DBC's E2E windows as the drive was built with them (the generated configuration). */
+static bool read_e2e_info(uint16_t id, float *value)
+{
+    const hdc_e2e_p02_config_t *request = hdc_can_e2e_config(HDC_CAN_ID_DRIVE_COMMAND);
+    const hdc_e2e_p02_config_t *joint = hdc_can_e2e_config(HDC_CAN_ID_JOINT1_MEAS);
+    const hdc_e2e_p02_config_t *task = hdc_can_e2e_config(HDC_CAN_ID_FORCE_MEAS);
+    uint8_t v;
+    if (request == 0 || joint == 0 || task == 0) {
+        return false; /* cannot happen: the generated table holds every frame */
+    }
+    switch (id) {
+    case HDC_PARAM_E2E_REQUEST_WINDOW:
+        v = request->max_delta_sequence;
+        break;
+    case HDC_PARAM_E2E_JOINT_WINDOW:
+        v = joint->sm.window_size;
+        break;
+    case HDC_PARAM_E2E_JOINT_MIN_OK_INIT:
+        v = joint->sm.min_ok_init;
+        break;
+    case HDC_PARAM_E2E_JOINT_MAX_ERROR_VALID:
+        v = joint->sm.max_error_valid;
+        break;
+    case HDC_PARAM_E2E_TASK_WINDOW:
+        v = task->sm.window_size;
+        break;
+    case HDC_PARAM_E2E_TASK_MIN_OK_INIT:
+        v = task->sm.min_ok_init;
+        break;
+    case HDC_PARAM_E2E_TASK_MAX_ERROR_VALID:
+        v = task->sm.max_error_valid;
+        break;
+    default:
+        return false;
+    }
+    *value = (float)v;
+    return true;
 }
 
 static bool read_info(const hdc_drive *drive, uint16_t id, float *value)
@@ -533,8 +709,14 @@ static bool read_info(const hdc_drive *drive, uint16_t id, float *value)
     case HDC_PARAM_STORE_STATE:
         *value = (float)drive->store_origin;
         return true;
+    case HDC_PARAM_DRIVE_COMMAND_NUMBER: /* where a restarted host resumes its numbering */
+        *value = (float)drive->rx[HDC_RX_DRIVE_COMMAND].last_request;
+        return true;
+    case HDC_PARAM_TRACE_READ_NUMBER:
+        *value = (float)drive->rx[HDC_RX_TRACE_READ].last_request;
+        return true;
     default:
-        return false;
+        return read_e2e_info(id, value);
     }
 }
 
@@ -607,19 +789,32 @@ static void param_save(hdc_drive *drive)
         drive->store_sequence = sequence;
     }
     drive->store_origin = HDC_STORE_ORIGIN_SAVED;
+    store_fault_answered(drive);
     send_param_response(drive, HDC_PARAM_OK, 0U, (float)drive->store_sequence);
 }
 
 static void on_param_request(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_param_request_t msg;
-    if (!accept(drive, HDC_RX_PARAM, frame)) {
-        return;
-    }
+    hdc_e2e_status_t st;
     if (hdc_can_param_request_unpack(&msg, frame->data, frame->dlc) != 0) {
         reject_value(drive);
         return;
     }
+    st = check_request(drive, HDC_RX_PARAM, frame, msg.sequence);
+    if (!hdc_e2e_status_usable(st)) {
+        if (refused_as_stale(st)) {
+            /* not executed; the answer names the stale request and carries the last number
+             * accepted (exact in a float: 12 bits) */
+            drive->param_request = request_number(frame, msg.sequence);
+            drive->param_op = msg.op;
+            queue_param_response(drive, (uint8_t)HDC_CAN_PARAM_RESPONSE_STATUS_STALE_CHOICE,
+                                 (float)drive->rx[HDC_RX_PARAM].last_request);
+        }
+        return; /* a bad CRC is not answered: the host resends */
+    }
+    drive->param_request = request_number(frame, msg.sequence);
+    drive->param_op = msg.op;
     switch (msg.op) {
     case HDC_CAN_PARAM_REQUEST_OP_READ_CHOICE:
         param_read(drive, msg.param_id);
@@ -634,6 +829,7 @@ static void on_param_request(hdc_drive *drive, const hdc_can_frame *frame)
         if (settings_unlocked(drive)) {
             hdc_params_defaults(&drive->cfg, &drive->limits);
             drive->store_origin = HDC_STORE_ORIGIN_DEFAULTS;
+            store_fault_answered(drive);
             send_param_response(drive, HDC_PARAM_OK, 0U, 0.0f);
         } else {
             send_param_response(drive, HDC_PARAM_E_STATE, 0U, 0.0f);
@@ -647,11 +843,34 @@ static void on_param_request(hdc_drive *drive, const hdc_can_frame *frame)
 
 /* ---- trace buffer ----------------------------------------------------------------------- */
 
+/* TRACE_CONFIG and TRACE_TRIGGER have no room for a request number: each needs the grant of
+ * a fresh TRACE_READ PREPARE just before it, used up by this one frame. Without it (a replay,
+ * or a second frame on one grant) it is refused as stale. */
+static bool take_trace_grant(hdc_drive *drive, hdc_drive_rx_stream stream,
+                             const hdc_can_frame *frame)
+{
+    /* the grant is the freshness here, so the frame's own counter needs only a good CRC
+     * (a restarted host repeats counter values) */
+    const hdc_e2e_status_t st = hdc_e2e_p02_check(hdc_can_e2e_config(frame->id),
+                                                  &drive->rx[stream], frame->data, frame->dlc);
+    const bool granted = drive->trace_granted;
+    if (!hdc_e2e_status_usable(st) && st != HDC_E2E_REPEATED && st != HDC_E2E_WRONG_SEQUENCE) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors); /* corrupted: not answered */
+        return false;
+    }
+    drive->trace_granted = false;
+    if (!granted) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors);
+        send_trace_status(drive, HDC_TRACE_E_STALE);
+    }
+    return granted;
+}
+
 static void on_trace_config(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_trace_config_t msg;
     uint8_t signal[HDC_TRACE_CHANNELS];
-    if (!accept(drive, HDC_RX_TRACE_CONFIG, frame)) {
+    if (!take_trace_grant(drive, HDC_RX_TRACE_CONFIG, frame)) {
         return;
     }
     if (hdc_can_trace_config_unpack(&msg, frame->data, frame->dlc) != 0) {
@@ -679,7 +898,7 @@ static void on_trace_trigger(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_trace_trigger_t msg;
     uint32_t pre;
-    if (!accept(drive, HDC_RX_TRACE_TRIGGER, frame)) {
+    if (!take_trace_grant(drive, HDC_RX_TRACE_TRIGGER, frame)) {
         return;
     }
     if (hdc_can_trace_trigger_unpack(&msg, frame->data, frame->dlc) != 0) {
@@ -711,14 +930,23 @@ static void send_trace_data(hdc_drive *drive, uint16_t index, float value)
 static void on_trace_read(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_trace_read_t msg;
-    if (!accept(drive, HDC_RX_TRACE_READ, frame)) {
-        return;
-    }
+    hdc_e2e_status_t st;
     if (hdc_can_trace_read_unpack(&msg, frame->data, frame->dlc) != 0) {
         reject_value(drive);
         return;
     }
+    st = check_request(drive, HDC_RX_TRACE_READ, frame, msg.sequence);
+    if (!hdc_e2e_status_usable(st)) {
+        if (refused_as_stale(st)) {
+            send_trace_status(drive, HDC_TRACE_E_STALE); /* resume after trace_read_number */
+        }
+        return;
+    }
+    drive->trace_granted = msg.op == HDC_CAN_TRACE_READ_OP_PREPARE_CHOICE;
     switch (msg.op) {
+    case HDC_CAN_TRACE_READ_OP_PREPARE_CHOICE:
+        send_trace_status(drive, HDC_TRACE_OK);
+        break;
     case HDC_CAN_TRACE_READ_OP_STATUS_CHOICE:
         send_trace_status(drive, HDC_TRACE_OK);
         break;
@@ -817,6 +1045,10 @@ void hdc_drive_open_cycle(hdc_drive *drive)
                        : (uint16_t)0U;
     drive->cycle_known = true;
     drive->sync_missing_run = 0U;
+    /* the plant samples on this SYNC: a measurement that came after the last cycle closed
+     * answered that cycle, late; counted for this one it would close it at once on stale data
+     * and every later cycle with it, one period behind */
+    drive->joint_fresh = 0U;
     (void)hdc_can_sync_init(&msg);
     msg.cycle = drive->cycle;
     protect_and_queue(drive, HDC_CAN_ID_SYNC, &drive->tx_sync, data,

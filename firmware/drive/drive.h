@@ -11,8 +11,10 @@
  * most limits.meas_hold_max cycles; after that the drive faults: zero torque, latched.
  *
  * States (DBC drive_state): BOOT (hdc_drive_init; only EMERGENCY_STOP is heard) -> (boot:
- * parameters loaded from the store, or defaults) IDLE -> (ARM, with fresh measurement
- * streams) ARMED -> (START; takes effect at the next task cycle) RUNNING; any fault -> FAULT,
+ * parameters loaded from the store, or defaults) IDLE, or FAULT STORE when the saved set did
+ * not come back intact -> (ARM, with fresh measurement streams) ARMED -> (START; takes effect
+ * at the next task cycle it can start on, or expires after limits.start_timeout cycles:
+ * FAULT START_EXPIRED) RUNNING; any fault -> FAULT,
  * latched; EMERGENCY_STOP -> ESTOP from any state, whatever the frame's E2E status. FAULT and
  * ESTOP command zero torque until CLEAR_FAULT (-> IDLE). Only RUNNING commands torque.
  *
@@ -83,6 +85,10 @@ typedef struct {
     uint16_t fault_bits;
 
     hdc_e2e_p02_rx_state_t rx[HDC_RX_COUNT];
+    hdc_e2e_sm_check_state_t sm[HDC_RX_COUNT]; /* cyclic streams: AUTOSAR E2E state machine */
+    uint32_t param_request;    /* request number and op of the PARAM_REQUEST being answered */
+    uint8_t param_op;
+    bool trace_granted;        /* a fresh TRACE_READ PREPARE allows one TRACE_CONFIG/TRIGGER */
     hdc_e2e_p02_tx_state_t tx_torque;
     hdc_e2e_p02_tx_state_t tx_status;
     hdc_e2e_p02_tx_state_t tx_sync;   /* cycle master mode only */
@@ -111,6 +117,7 @@ typedef struct {
     uint16_t meas_missing_run; /* consecutive cycles without complete joint measurements */
     uint16_t sync_missing_run; /* consecutive port timeouts without SYNC */
     bool start_requested;
+    uint16_t start_age;        /* joint cycles since the START waiting in start_requested */
 
     /* counters for DRIVE_STATUS and diagnostics (saturating) */
     uint32_t e2e_errors;
@@ -133,8 +140,12 @@ void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits);
 hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_drive_limits *limits);
 
 /* BOOT -> IDLE. With a store: its newest valid parameter set over the table's defaults
- * (defaults if it is empty; defaults and store_state REJECTED if the stored set fails the
- * checks); without one (NULL) the configuration given to init stays and SAVE is refused. */
+ * (defaults if it is erased); without one (NULL) the configuration given to init stays and
+ * SAVE is refused. When the saved set is not what runs, or may not be the newest (store_state
+ * REJECTED: it fails the checks or is unreadable; CORRUPT: no valid copy, a damaged one;
+ * RECOVERED: one copy damaged, the other loaded) the drive boots into FAULT with the STORE
+ * bit: it will not arm until CLEAR_FAULT (the acknowledgement), RESTORE_DEFAULTS or a good
+ * SAVE. Nothing on the medium is erased but by a save that replaces it. */
 void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store);
 
 /* Handle one received frame. Unknown IDs are ignored; bad frames are counted, never used. */

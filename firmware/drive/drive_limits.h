@@ -11,6 +11,7 @@ typedef struct {
     uint16_t force_max_age;       /* cycles since the last usable force frame, while running */
     uint16_t setpoint_max_age;    /* cycles since the last usable set-point, while running */
     uint16_t sync_timeout_cycles; /* joint periods without SYNC before SYNC_LOST (port-timed) */
+    uint16_t start_timeout;       /* joint cycles a START may wait to take effect (START_EXPIRED) */
 } hdc_drive_limits;
 
 /* What the wire allows (protocol/hdc.dbc; tests/protocol/test_dbc.py checks both): SYNC.cycle

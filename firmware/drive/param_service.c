@@ -37,21 +37,34 @@ hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *li
     if (limits == 0) {
         return HDC_E_NULL;
     }
-    if (!limit_in_table((uint16_t)HDC_PARAM_MEAS_HOLD_MAX, limits->meas_hold_max)
-        || !limit_in_table((uint16_t)HDC_PARAM_FORCE_MAX_AGE, limits->force_max_age)
-        || !limit_in_table((uint16_t)HDC_PARAM_SETPOINT_MAX_AGE, limits->setpoint_max_age)
-        || !limit_in_table((uint16_t)HDC_PARAM_SYNC_TIMEOUT_CYCLES, limits->sync_timeout_cycles)) {
-        return HDC_E_SUPERVISION;
+    /* each refusal names the limit it broke */
+    if (!limit_in_table((uint16_t)HDC_PARAM_MEAS_HOLD_MAX, limits->meas_hold_max)) {
+        return HDC_E_MEAS_HOLD_MAX;
+    }
+    if (!limit_in_table((uint16_t)HDC_PARAM_FORCE_MAX_AGE, limits->force_max_age)) {
+        return HDC_E_FORCE_MAX_AGE;
+    }
+    if (!limit_in_table((uint16_t)HDC_PARAM_SETPOINT_MAX_AGE, limits->setpoint_max_age)) {
+        return HDC_E_SETPOINT_MAX_AGE;
+    }
+    if (!limit_in_table((uint16_t)HDC_PARAM_SYNC_TIMEOUT_CYCLES, limits->sync_timeout_cycles)) {
+        return HDC_E_SYNC_TIMEOUT;
+    }
+    if (!limit_in_table((uint16_t)HDC_PARAM_START_TIMEOUT, limits->start_timeout)) {
+        return HDC_E_START_TIMEOUT;
     }
     if (hdc_arm_joint_count(&cfg->arm) != 2U) {
-        return HDC_E_ARM; /* the frame set carries two joints */
+        return HDC_E_DRIVE_JOINTS; /* the frame set carries two joints */
     }
-    if (((uint32_t)HDC_SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
-        return HDC_E_JOINT_RATIO; /* task cycles must stay aligned across the SYNC wrap */
+    /* a port's configuration obeys the table like a write (a set saved with a ratio the table
+     * refuses would not load again), and task cycles must stay aligned across the SYNC wrap */
+    if (!limit_in_table((uint16_t)HDC_PARAM_JOINT_RATIO, cfg->joint_ratio)
+        || ((uint32_t)HDC_SYNC_CYCLE_MODULUS % cfg->joint_ratio) != 0U) {
+        return HDC_E_JOINT_RATIO;
     }
     for (i = 0U; i < 2U; ++i) {
         if (cfg->sliding.tau_max[i] > TORQUE_WIRE_LIMIT) {
-            return HDC_E_TORQUE_LIMIT;
+            return HDC_E_TORQUE_WIRE;
         }
     }
     return HDC_OK;

@@ -29,13 +29,17 @@ typedef enum {
     HDC_PARAM_E_CONFIG = 8      /* the value is in range but the whole set is invalid */
 } hdc_param_result;
 
-/* Where the drive's running set came from (the store_state read-only parameter). */
+/* Where the drive's running set came from (the store_state read-only parameter). REJECTED,
+ * CORRUPT and RECOVERED latch the STORE fault at boot: the saved set is not what runs, or may
+ * not be. */
 typedef enum {
-    HDC_STORE_ORIGIN_DEFAULTS = 0,
+    HDC_STORE_ORIGIN_DEFAULTS = 0,  /* the store is erased (or defaults were restored) */
     HDC_STORE_ORIGIN_LOADED = 1,
     HDC_STORE_ORIGIN_SAVED = 2,
-    HDC_STORE_ORIGIN_REJECTED = 3,
-    HDC_STORE_ORIGIN_NO_STORE = 4
+    HDC_STORE_ORIGIN_REJECTED = 3,  /* a valid copy this firmware refuses, or unreadable: defaults */
+    HDC_STORE_ORIGIN_NO_STORE = 4,
+    HDC_STORE_ORIGIN_CORRUPT = 5,   /* no valid copy, a damaged one: defaults */
+    HDC_STORE_ORIGIN_RECOVERED = 6  /* a valid copy loaded, the other damaged (maybe newer) */
 } hdc_store_origin;
 
 /* The stored form: table id u16, count u16, then count x (id u16, value float32), little

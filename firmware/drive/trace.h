@@ -38,7 +38,8 @@ typedef enum {
     HDC_TRACE_OK = 0,
     HDC_TRACE_E_ARG = 1,     /* NULL, or a value out of range (signal index, channel count, ...) */
     HDC_TRACE_E_BUSY = 2,    /* refused while a capture is armed or running: abort first */
-    HDC_TRACE_E_NO_DATA = 3  /* read outside the recorded samples */
+    HDC_TRACE_E_NO_DATA = 3, /* read outside the recorded samples */
+    HDC_TRACE_E_STALE = 4    /* drive.c: a request not newer than the last, or not granted */
 } hdc_trace_result;
 
 typedef struct {

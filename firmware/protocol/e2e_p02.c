@@ -17,7 +17,9 @@ static bool config_valid(const hdc_e2e_p02_config_t *config)
 {
     return config != NULL && config->length >= (uint8_t)HDC_E2E_P02_MIN_LENGTH &&
            config->length <= (uint8_t)HDC_E2E_P02_MAX_LENGTH && config->max_delta_counter >= 1u &&
-           config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT;
+           config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT &&
+           config->sequence_bits <= (uint8_t)HDC_E2E_P02_MAX_SEQUENCE_BITS &&
+           (config->sequence_bits == 0u || config->max_delta_sequence >= 1u);
 }
 
 uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
@@ -103,6 +105,7 @@ hdc_e2e_status_t hdc_e2e_p02_rx_init(hdc_e2e_p02_rx_state_t *state)
         return HDC_E2E_BAD_ARGUMENT;
     }
     state->last_counter = 0u;
+    state->last_request = 0u;
     state->synced = false;
     state->last_status = HDC_E2E_NO_NEW_DATA;
     state->error_count = 0u;
@@ -183,6 +186,59 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
     return record(state, sequence_status(config, state, (uint8_t)(frame[1] & COUNTER_MASK)));
 }
 
+static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
+                                       hdc_e2e_p02_rx_state_t *state, uint32_t number)
+{
+    /* bits + 4 <= 32: the mask of the request number's modulus */
+    const uint32_t mask = config->sequence_bits + 4u >= 32u
+                              ? 0xFFFFFFFFu
+                              : (uint32_t)((1ul << (config->sequence_bits + 4u)) - 1ul);
+    const uint32_t delta = (number - state->last_request) & mask;
+    if (!state->synced) {
+        state->synced = true;
+        state->last_request = number;
+        state->last_counter = (uint8_t)(number & COUNTER_MASK);
+        return HDC_E2E_INITIAL;
+    }
+    if (delta == 0u) {
+        return HDC_E2E_REPEATED;
+    }
+    if (delta > config->max_delta_sequence) {
+        return HDC_E2E_WRONG_SEQUENCE; /* older, or too far ahead: the reference stays */
+    }
+    state->last_request = number;
+    state->last_counter = (uint8_t)(number & COUNTER_MASK);
+    if (delta == 1u) {
+        return HDC_E2E_OK;
+    }
+    state->lost_count = saturating_add(state->lost_count, delta - 1u);
+    return HDC_E2E_OK_SOME_LOST;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
+                                           hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                           size_t length, uint32_t sequence)
+{
+    uint8_t crc = 0u;
+    hdc_e2e_status_t status;
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (frame == NULL || !config_valid(config) || config->sequence_bits == 0u ||
+        (sequence >> config->sequence_bits) != 0u) {
+        return record(state, HDC_E2E_BAD_ARGUMENT);
+    }
+    status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
+    if (status != HDC_E2E_OK) {
+        return record(state, status);
+    }
+    if (crc != frame[0]) {
+        return record(state, HDC_E2E_WRONG_CRC);
+    }
+    return record(state, request_status(config, state,
+                                        (sequence << 4) | (uint32_t)(frame[1] & COUNTER_MASK)));
+}
+
 hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state)
 {
     if (state == NULL) {
@@ -194,4 +250,100 @@ hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state)
 bool hdc_e2e_status_usable(hdc_e2e_status_t status)
 {
     return status == HDC_E2E_OK || status == HDC_E2E_OK_SOME_LOST || status == HDC_E2E_INITIAL;
+}
+
+hdc_e2e_status_t hdc_e2e_sm_init(hdc_e2e_sm_check_state_t *state)
+{
+    size_t i;
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    state->state = HDC_E2E_SM_NODATA;
+    for (i = 0u; i < (size_t)HDC_E2E_SM_MAX_WINDOW; ++i) {
+        state->window[i] = 0u;
+    }
+    state->top = 0u;
+    state->ok_count = 0u;
+    state->error_count = 0u;
+    return HDC_E2E_OK;
+}
+
+enum { SM_NEITHER = 0, SM_OK = 1, SM_ERROR = 2 };
+
+static uint8_t sm_class(hdc_e2e_status_t status)
+{
+    if (hdc_e2e_status_usable(status)) {
+        return (uint8_t)SM_OK; /* INITIAL included: the drive uses that frame */
+    }
+    if (status == HDC_E2E_WRONG_CRC || status == HDC_E2E_BAD_LENGTH ||
+        status == HDC_E2E_BAD_ARGUMENT) {
+        return (uint8_t)SM_ERROR;
+    }
+    return (uint8_t)SM_NEITHER;
+}
+
+static bool sm_config_valid(const hdc_e2e_sm_config_t *config)
+{
+    return config != NULL && config->window_size >= 1u &&
+           config->window_size <= (uint8_t)HDC_E2E_SM_MAX_WINDOW;
+}
+
+hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
+                                    hdc_e2e_sm_check_state_t *state, hdc_e2e_status_t status)
+{
+    uint8_t cls;
+    if (state == NULL || !sm_config_valid(config) || state->top >= config->window_size ||
+        (unsigned)state->state > (unsigned)HDC_E2E_SM_INVALID) {
+        return HDC_E2E_SM_DEINIT;
+    }
+    if (state->state == HDC_E2E_SM_NODATA) {
+        if (status == HDC_E2E_NO_NEW_DATA) {
+            return state->state;
+        }
+        state->state = HDC_E2E_SM_INIT;
+    }
+    /* the window: the oldest result leaves, this one enters */
+    cls = state->window[state->top];
+    if (cls == (uint8_t)SM_OK && state->ok_count > 0u) {
+        state->ok_count--;
+    } else if (cls == (uint8_t)SM_ERROR && state->error_count > 0u) {
+        state->error_count--;
+    } else {
+        /* an empty or neutral slot */
+    }
+    cls = sm_class(status);
+    state->window[state->top] = cls;
+    if (cls == (uint8_t)SM_OK) {
+        state->ok_count++;
+    } else if (cls == (uint8_t)SM_ERROR) {
+        state->error_count++;
+    } else {
+        /* counted as neither */
+    }
+    state->top = (uint8_t)((state->top + 1u) % config->window_size);
+    switch (state->state) {
+    case HDC_E2E_SM_INIT:
+        if (state->error_count <= config->max_error_init &&
+            state->ok_count >= config->min_ok_init) {
+            state->state = HDC_E2E_SM_VALID;
+        } else if (state->error_count > config->max_error_init) {
+            state->state = HDC_E2E_SM_INVALID;
+        } else {
+            /* still collecting */
+        }
+        break;
+    case HDC_E2E_SM_VALID:
+        if (state->error_count > config->max_error_valid ||
+            state->ok_count < config->min_ok_valid) {
+            state->state = HDC_E2E_SM_INVALID;
+        }
+        break;
+    default: /* INVALID */
+        if (state->error_count <= config->max_error_invalid &&
+            state->ok_count >= config->min_ok_invalid) {
+            state->state = HDC_E2E_SM_VALID;
+        }
+        break;
+    }
+    return state->state;
 }

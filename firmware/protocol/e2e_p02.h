@@ -22,7 +22,12 @@ enum {
     /* Largest protected frame: a classic CAN payload. */
     HDC_E2E_P02_MAX_LENGTH = 8,
     /* Largest counter step that can still be told from a repetition. */
-    HDC_E2E_P02_MAX_DELTA_LIMIT = 15
+    HDC_E2E_P02_MAX_DELTA_LIMIT = 15,
+    /* Widest payload sequence of a request stream (the request number is sequence * 16 +
+     * counter and must fit 32 bits). */
+    HDC_E2E_P02_MAX_SEQUENCE_BITS = 28,
+    /* Longest status window of the state machine. */
+    HDC_E2E_SM_MAX_WINDOW = 16
 };
 
 /* Result of a check (and of protect, which only uses OK, BAD_LENGTH and BAD_ARGUMENT).
@@ -40,11 +45,34 @@ typedef enum hdc_e2e_status {
     HDC_E2E_STATUS_COUNT = 9
 } hdc_e2e_status_t;
 
+/* AUTOSAR E2E state machine (E2E_SMCheck) of a cyclic stream: over the last window_size
+ * check results, OkCount counts OK/OK_SOME_LOST/INITIAL and ErrorCount WRONG_CRC/BAD_LENGTH/
+ * BAD_ARGUMENT (REPEATED, WRONG_SEQUENCE and NO_NEW_DATA count as neither, as in AUTOSAR).
+ * NODATA -> INIT on the first frame; INIT -> VALID with OkCount >= min_ok_init and
+ * ErrorCount <= max_error_init, -> INVALID with ErrorCount > max_error_init; VALID stays
+ * while OkCount >= min_ok_valid and ErrorCount <= max_error_valid, else INVALID; INVALID ->
+ * VALID with OkCount >= min_ok_invalid and ErrorCount <= max_error_invalid. window_size 0:
+ * no state machine (event messages). */
+typedef struct hdc_e2e_sm_config {
+    uint8_t window_size;       /* 0 (none) or 1..HDC_E2E_SM_MAX_WINDOW */
+    uint8_t min_ok_init;
+    uint8_t max_error_init;
+    uint8_t min_ok_valid;
+    uint8_t max_error_valid;
+    uint8_t min_ok_invalid;
+    uint8_t max_error_invalid;
+} hdc_e2e_sm_config_t;
+
 /* Static per-message configuration (generated from protocol/hdc.dbc, see hdc_can_e2e.h). */
 typedef struct hdc_e2e_p02_config {
     uint8_t data_id_list[HDC_E2E_P02_COUNTER_RANGE]; /* data ID used with counter value i */
     uint8_t length;            /* protected frame length in bytes (= DLC), 2..8 */
     uint8_t max_delta_counter; /* largest accepted counter step, 1..15 (1: no loss tolerated) */
+    uint8_t sequence_bits;     /* request streams: width of the payload's `sequence` signal,
+                                  1..28; 0: a plain stream */
+    uint8_t max_delta_sequence; /* request streams: largest accepted step of the request
+                                   number, 1..255 */
+    hdc_e2e_sm_config_t sm;    /* cyclic streams: the state machine */
 } hdc_e2e_p02_config_t;
 
 /* Sender state: the counter value the next protected frame will carry. */
@@ -56,6 +84,7 @@ typedef struct hdc_e2e_p02_tx_state {
  * long-running drive never reports a small error count after many errors. */
 typedef struct hdc_e2e_p02_rx_state {
     uint8_t last_counter;          /* counter of the last frame that set the reference */
+    uint32_t last_request;         /* request streams: number of the last accepted frame */
     bool synced;                   /* false until the first frame with a good CRC */
     hdc_e2e_status_t last_status;  /* result of the most recent check */
     uint32_t error_count;          /* frames rejected: WRONG_CRC, REPEATED, WRONG_SEQUENCE,
@@ -98,10 +127,47 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
                                    hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                    size_t length);
 
+/* Checks one frame of a request stream (config->sequence_bits > 0): length and CRC as
+ * hdc_e2e_p02_check, then freshness on the request number n = sequence * 16 + counter
+ * (sequence: the frame's `sequence` signal, unpacked by the caller), modulo
+ * 2^(sequence_bits + 4). The first frame since init is adopted (INITIAL); n = last + 1 is OK,
+ * last + 2 .. last + max_delta_sequence OK_SOME_LOST; n = last is REPEATED; anything else --
+ * every earlier frame, and frames too far ahead -- is WRONG_SEQUENCE and, unlike the cyclic
+ * check, does NOT move the reference: a frame that is not newer never re-anchors the stream,
+ * so a replayed recording cannot walk it back. Only usable statuses update last_request. */
+hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
+                                           hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                           size_t length, uint32_t sequence);
+
 /* Records a cycle without a frame for this stream: returns and counts NO_NEW_DATA. */
 hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state);
 
 /* True when the frame that produced this status may be used: OK, OK_SOME_LOST, INITIAL. */
 bool hdc_e2e_status_usable(hdc_e2e_status_t status);
+
+typedef enum hdc_e2e_sm_state {
+    HDC_E2E_SM_NODATA = 0,  /* no frame since init */
+    HDC_E2E_SM_INIT = 1,    /* frames, not yet enough good ones */
+    HDC_E2E_SM_VALID = 2,   /* the stream may be relied on */
+    HDC_E2E_SM_INVALID = 3, /* too many errors in the window, or too few good frames */
+    HDC_E2E_SM_DEINIT = 4   /* C only: not initialised or invalid configuration */
+} hdc_e2e_sm_state_t;
+
+/* State machine state of one stream: the last window_size results, classified. */
+typedef struct hdc_e2e_sm_check_state {
+    hdc_e2e_sm_state_t state;
+    uint8_t window[HDC_E2E_SM_MAX_WINDOW]; /* 0 neither, 1 ok, 2 error */
+    uint8_t top;                           /* next slot to write */
+    uint8_t ok_count;
+    uint8_t error_count;
+} hdc_e2e_sm_check_state_t;
+
+/* Resets a state machine to NODATA with an empty window. */
+hdc_e2e_status_t hdc_e2e_sm_init(hdc_e2e_sm_check_state_t *state);
+
+/* E2E_SMCheck: feeds one check result (the status of hdc_e2e_p02_check) and returns the new
+ * state. A NULL pointer or a configuration without a window gives DEINIT and changes nothing. */
+hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
+                                    hdc_e2e_sm_check_state_t *state, hdc_e2e_status_t status);
 
 #endif

@@ -25,6 +25,10 @@
 #include "crc32.h"
 
 #define STORE_MAGIC 0x50434448UL /* "HDCP" in a little-endian byte dump */
+/* A slot whose magic differs from STORE_MAGIC in more bits than this holds no copy of ours:
+ * erased flash (23 bits off), or what a new board's unprogrammed pages or an older image
+ * left there. A copy of ours that went bad keeps its magic within a few bits: damaged. */
+#define MAGIC_TOLERANCE_BITS 4U
 
 enum {
     HEADER_FIELDS_BYTES = 12, /* magic, sequence, length: what the CRC covers before payload */
@@ -42,8 +46,11 @@ typedef struct {
     uint32_t max_len;    /* largest payload that fits a slot and HDC_STORE_MAX_PAYLOAD */
 } layout;
 
+typedef enum { SLOT_NO_COPY, SLOT_VALID, SLOT_DAMAGED } slot_state;
+
 typedef struct {
-    bool valid;
+    slot_state state;
+    bool valid;          /* state == SLOT_VALID */
     uint32_t sequence;
     uint32_t length;
     uint32_t crc;
@@ -107,23 +114,40 @@ static bool seq_newer(uint32_t a, uint32_t b)
     return d != 0U && d < 0x80000000UL;
 }
 
+static uint32_t bits_set(uint32_t v)
+{
+    uint32_t n = 0U;
+    for (; v != 0U; v &= v - 1U) {
+        n++;
+    }
+    return n;
+}
+
 /* Reads and checks the copy in one slot, streaming the payload through the chunk buffer.
- * Returns HDC_FLASH_OK (ci->valid tells whether the copy is good) or the medium's error. */
+ * Returns HDC_FLASH_OK (ci->state says what the slot holds) or the medium's error. A slot
+ * without our magic (within MAGIC_TOLERANCE_BITS) holds no copy: SLOT_NO_COPY, as a save cut
+ * before its header leaves it too (that payload is not a copy yet). A header with our magic
+ * that is not a valid copy is damaged. */
 static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, copy_info *ci)
 {
     uint8_t buf[CHUNK_MAX];
     uint32_t crc, off, n;
     int rc;
     ci->valid = false;
+    ci->state = SLOT_DAMAGED;
     rc = flash->ops->read(flash->ctx, l->base[slot], buf, (uint32_t)HEADER_BYTES);
     if (rc != HDC_FLASH_OK) {
         return rc;
+    }
+    if (bits_set(get_u32le(&buf[0]) ^ STORE_MAGIC) > MAGIC_TOLERANCE_BITS) {
+        ci->state = SLOT_NO_COPY;
+        return HDC_FLASH_OK;
     }
     ci->sequence = get_u32le(&buf[4]);
     ci->length = get_u32le(&buf[8]);
     ci->crc = get_u32le(&buf[12]);
     if (get_u32le(&buf[0]) != STORE_MAGIC || ci->length > l->max_len) {
-        return HDC_FLASH_OK; /* erased, torn or foreign: not a copy (and never read past it) */
+        return HDC_FLASH_OK; /* a damaged header (and never read past the slot) */
     }
     crc = hdc_crc32_update(0xFFFFFFFFUL, buf, (uint32_t)HEADER_FIELDS_BYTES);
     for (off = 0U; off < ci->length; off += n) {
@@ -135,7 +159,18 @@ static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, co
         crc = hdc_crc32_update(crc, buf, n);
     }
     ci->valid = (~crc == ci->crc);
+    ci->state = ci->valid ? SLOT_VALID : SLOT_DAMAGED;
     return HDC_FLASH_OK;
+}
+
+/* The verdict on both slots, given which copy a load takes (-1: none). */
+static hdc_store_health health_of(const copy_info ci[2], int newest)
+{
+    const bool damaged = ci[0].state == SLOT_DAMAGED || ci[1].state == SLOT_DAMAGED;
+    if (newest < 0) {
+        return damaged ? HDC_STORE_HEALTH_CORRUPT : HDC_STORE_HEALTH_EMPTY;
+    }
+    return damaged ? HDC_STORE_HEALTH_RECOVERED : HDC_STORE_HEALTH_GOOD;
 }
 
 /* Both slots checked; index of the newest valid copy, or -1 if there is none. Equal or
@@ -208,6 +243,13 @@ static hdc_store_status program_checked(const hdc_flash *flash, const layout *l,
 hdc_store_status hdc_store_load(const hdc_flash *flash, uint8_t *payload, uint32_t capacity,
                                 uint32_t *length, uint32_t *sequence)
 {
+    return hdc_store_load_checked(flash, payload, capacity, length, sequence, NULL);
+}
+
+hdc_store_status hdc_store_load_checked(const hdc_flash *flash, uint8_t *payload,
+                                        uint32_t capacity, uint32_t *length,
+                                        uint32_t *sequence, hdc_store_health *health)
+{
     layout l;
     copy_info ci[2];
     uint8_t h[HEADER_BYTES];
@@ -220,6 +262,9 @@ hdc_store_status hdc_store_load(const hdc_flash *flash, uint8_t *payload, uint32
     if (sequence != NULL) {
         *sequence = 0U;
     }
+    if (health != NULL) {
+        *health = HDC_STORE_HEALTH_CORRUPT; /* until the slots say otherwise */
+    }
     if (!layout_of(flash, &l) || payload == NULL || length == NULL) {
         return HDC_STORE_E_ARG;
     }
@@ -227,6 +272,9 @@ hdc_store_status hdc_store_load(const hdc_flash *flash, uint8_t *payload, uint32
         return HDC_STORE_E_IO;
     }
     if (newest < 0) {
+        if (health != NULL) {
+            *health = health_of(ci, newest);
+        }
         return HDC_STORE_EMPTY;
     }
     /* The newest copy does not fit the caller's buffer: an error, not a fall-back to an older
@@ -247,6 +295,21 @@ hdc_store_status hdc_store_load(const hdc_flash *flash, uint8_t *payload, uint32
     if (sequence != NULL) {
         *sequence = ci[newest].sequence;
     }
+    if (health != NULL) {
+        *health = health_of(ci, newest);
+    }
+    return HDC_STORE_OK;
+}
+
+/* Erases every page of one slot, the header page first. */
+static hdc_store_status erase_slot(const hdc_flash *flash, const layout *l, uint32_t slot)
+{
+    uint32_t p;
+    for (p = 0U; p < l->slot_pages; ++p) {
+        if (flash->ops->erase_page(flash->ctx, l->first_page[slot] + p) != HDC_FLASH_OK) {
+            return HDC_STORE_E_IO;
+        }
+    }
     return HDC_STORE_OK;
 }
 
@@ -255,7 +318,7 @@ hdc_store_status hdc_store_save(const hdc_flash *flash, const uint8_t *payload, 
     layout l;
     copy_info ci[2];
     uint8_t h[HEADER_BYTES];
-    uint32_t target, sequence, p;
+    uint32_t target, sequence;
     hdc_store_status st;
     int newest;
     if (!layout_of(flash, &l) || payload == NULL || length > l.max_len) {
@@ -264,15 +327,20 @@ hdc_store_status hdc_store_save(const hdc_flash *flash, const uint8_t *payload, 
     if (check_both(flash, &l, ci, &newest) != HDC_FLASH_OK) {
         return HDC_STORE_E_IO;
     }
-    target = newest == 0 ? 1U : 0U;
+    /* Never over the newest valid copy; with none, into a slot without a copy if there is
+     * one, so a damaged copy (all that is left of the saved set) survives a save that fails. */
+    if (newest >= 0) {
+        target = newest == 0 ? 1U : 0U;
+    } else {
+        target = ci[0].state == SLOT_DAMAGED && ci[1].state == SLOT_NO_COPY ? 1U : 0U;
+    }
     sequence = newest < 0 ? 1U : ci[newest].sequence + 1U; /* wraps, as seq_newer expects */
 
     /* Page by page from the first: the page with the magic goes first, so the stale copy in
      * the target slot is invalid from the first erase on. */
-    for (p = 0U; p < l.slot_pages; ++p) {
-        if (flash->ops->erase_page(flash->ctx, l.first_page[target] + p) != HDC_FLASH_OK) {
-            return HDC_STORE_E_IO;
-        }
+    st = erase_slot(flash, &l, target);
+    if (st != HDC_STORE_OK) {
+        return st;
     }
     /* Payload first and checked before the header, so a copy with a bad payload is never
      * made valid. */
@@ -283,7 +351,14 @@ hdc_store_status hdc_store_save(const hdc_flash *flash, const uint8_t *payload, 
     /* The header is one chunk (span <= chunk for every write unit we accept), so it goes
      * in with a single program op: the copy turns valid in one step. */
     header_bytes(h, sequence, payload, length);
-    return program_checked(flash, &l, l.base[target], h, (uint32_t)HEADER_BYTES);
+    st = program_checked(flash, &l, l.base[target], h, (uint32_t)HEADER_BYTES);
+    if (st != HDC_STORE_OK) {
+        return st;
+    }
+    /* The new copy is in and checked: a damaged copy in the other slot is superseded, and
+     * left there it would make every later load report RECOVERED. */
+    return ci[1U - target].state == SLOT_DAMAGED ? erase_slot(flash, &l, 1U - target)
+                                                 : HDC_STORE_OK;
 }
 
 hdc_store_status hdc_store_erase(const hdc_flash *flash)

@@ -26,7 +26,7 @@ import numpy as np
 from protocol.codec import (RUNNING, SYNC_MODULUS, EncodeError, FrameRejected, Protocol,
                             ProtocolError, SignalValue, choices)
 
-from hil.plant.contact_plant import ContactPlant, PlantOutputs, SensorReading
+from hil.plant.contact_plant import ContactPlant, SensorReading
 from hil.scenario import Scenario, TaskSpec
 
 DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
@@ -308,7 +308,7 @@ class Bench:
             applied = delay.popleft()
             m = self.measurement    # the reading cycle k sent to the drive
             assert m is not None
-            rec.sample(i, t, self.plant.outputs(), m, (tau1, tau2), applied, state,
+            rec.sample(t, self.plant.record_values(), m, (tau1, tau2), applied, state,
                        task.normal_force_at(t), task.tangential_speed_at(t), self.sign)
             done = i + 1
             # brakes released from the cycle the drive reports RUNNING; held again on loss
@@ -345,14 +345,16 @@ class _Recording:
     def __init__(self, n: int) -> None:
         self.rows: list[tuple[float, ...]] = []
 
-    def sample(self, i: int, t: float, out: PlantOutputs, m: SensorReading,
-               tau_cmd: tuple[float, float], tau_applied: tuple[float, float], state: int,
-               f_d: float, v_d: float, sign: float) -> None:
-        q, qd, tip = out.q, out.qdot, out.tip_position
-        self.rows.append((t, float(q[0]), float(q[1]), float(qd[0]), float(qd[1]),
-                          tau_cmd[0], tau_cmd[1], tau_applied[0], tau_applied[1], state,
-                          m.normal_force, f_d, sign * float(out.tangent @ out.tip_velocity), v_d,
-                          out.contact_force, out.in_contact, float(tip[0]), float(tip[1])))
+    def sample(self, t: float, plant: tuple[float, float, float, float, float, float, float,
+                                            float, bool],
+               m: SensorReading, tau_cmd: tuple[float, float], tau_applied: tuple[float, float],
+               state: int, f_d: float, v_d: float, sign: float) -> None:
+        """One cycle: `plant` is ContactPlant.record_values() (exact quantities), `m` the
+        reading sent to the drive."""
+        q1, q2, qd1, qd2, px, py, v_t, lam, contact = plant
+        self.rows.append((t, q1, q2, qd1, qd2, tau_cmd[0], tau_cmd[1], tau_applied[0],
+                          tau_applied[1], state, m.normal_force, f_d, sign * v_t, v_d, lam,
+                          contact, px, py))
 
     def arrays(self, n: int) -> dict[str, np.ndarray]:
         """The first n samples (a run cut short has fewer than the task's)."""

@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -21,13 +22,11 @@ import time
 from pathlib import Path
 
 import can
-import numpy as np
 
 import drivecore
 
 from hil.bench.lockstep import Bench, BenchTiming, RunRecord
 from hil.bench.firmware_config import RunVariant, firmware_config, write_config_file
-from hil.experiments.metrics import run_metrics
 from hil.experiments.paper import VARIANTS, summary, write_outputs
 from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
@@ -45,15 +44,34 @@ def socketcan_available(channel: str) -> bool:
         return False
 
 
+def realtime_prefix(cpu: int | None, priority: int) -> list[str]:
+    """chrt/taskset (util-linux) before a command that has no real-time set-up of its own
+    (hdc-drive): SCHED_FIFO and one CPU where they are installed and allowed; else nothing."""
+    if shutil.which("chrt") is None or shutil.which("taskset") is None:
+        return []
+    if subprocess.call(["chrt", "-f", str(priority), "true"], stderr=subprocess.DEVNULL) != 0:
+        return []   # not permitted here: the figures then say SCHED_OTHER
+    prefix = ["chrt", "-f", str(priority)]
+    return prefix + (["taskset", "-c", str(cpu)] if cpu is not None else [])
+
+
 class DriveProcess:
-    """build/native/hdc-drive as a child process."""
+    """build/native/hdc-drive as a child process.
+
+    In follow mode the drive's SYNC watchdog is off unless `sync_watchdog_ms` is given: the
+    lockstep bench is a master in simulated time, and a bench slowed by a busy machine (or
+    QEMU's TCG) is a paused world, not a dead one. Only a test of the dead-bench detection
+    sets it."""
 
     def __init__(self, channel: str, config: Path, *, mode: str = "follow",
-                 extra: list[str] | None = None, stats: Path | None = None) -> None:
+                 extra: list[str] | None = None, stats: Path | None = None,
+                 sync_watchdog_ms: int = 0, prefix: list[str] | None = None) -> None:
         if not DRIVE_BINARY.exists():
             raise FileNotFoundError(f"{DRIVE_BINARY} is missing: run `make native`")
-        self.argv = [str(DRIVE_BINARY), "--interface", channel, "--config", str(config),
-                     "--mode", mode, *(extra or [])]
+        self.argv = [*(prefix or []), str(DRIVE_BINARY), "--interface", channel, "--config",
+                     str(config), "--mode", mode, *(extra or [])]
+        if mode == "follow":
+            self.argv += ["--sync-watchdog-ms", str(sync_watchdog_ms)]
         if stats is not None:
             self.argv += ["--stats", str(stats)]
         self.proc: subprocess.Popen[bytes] | None = None
@@ -132,12 +150,14 @@ def run_vcan(scenario: Scenario, variant: RunVariant, channel: str, out: Path,
     return rec, log
 
 
-def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int | None = None,
+def run_realtime(scenario_path: Path, channel: str, out: Path, joint_ratio: int | None = None,
                  deadline_us: int = 900) -> dict:
-    """The paper task in real time: hdc-drive --mode master, RealtimeBench; timing figures
-    from the drive (--stats) and the bench, written to out/timing.json."""
-    from hil.bench.lockstep import BenchError
-    from hil.bench.realtime import RealtimeBench
+    """The paper task in real time: hdc-drive --mode master keeps the time, the follower
+    (hil.bench.follower, its own process, SCHED_FIFO where allowed) answers on SocketCAN;
+    the figures of both, written to out/figures.json. Figures only: under QEMU's TCG a 1 kHz
+    cycle is not dependable, and nothing here fails because of that."""
+    from hil.bench.realtime import run_pair
+    scenario = load_scenario(scenario_path)
     if joint_ratio is not None:
         scenario = dataclasses.replace(scenario, controller=dataclasses.replace(
             scenario.controller, joint_ratio=joint_ratio))
@@ -145,43 +165,29 @@ def run_realtime(scenario: Scenario, channel: str, out: Path, joint_ratio: int |
     fw = drivecore.load("f32")
     cfg_path = write_config_file(fw, firmware_config(fw, scenario, VARIANTS[0]),
                                  out / "drive.cfg")
-    stats = out / "drive_stats.json"
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu_drive, cpu_follower = (cpus[0], cpus[-1]) if len(cpus) >= 2 else (None, None)
+    follower = [sys.executable, "-m", "hil.bench.follower", "--interface", "socketcan",
+                "--channel", channel, "--scenario", str(scenario_path),
+                "--deadline-us", str(deadline_us), "--report", str(out / "follower.json"),
+                "--priority", "70", "--silence-s", "5", "--timeout-s", "60"]
+    if cpu_follower is not None:
+        follower += ["--cpu", str(cpu_follower)]
+    if joint_ratio is not None:
+        follower += ["--joint-ratio", str(joint_ratio)]
+    prefix = realtime_prefix(cpu_drive, 80)
     # a VM's timer jitter (10-20 ms at p99) would fault a drive holding 3 cycles: bridge the
     # most the parameter table allows (10)
-    extra = ["--deadline-us", str(deadline_us), "--meas-hold-max", "10"]
-    with can.Bus(interface="socketcan", channel=channel) as bus, \
-            DriveProcess(channel, cfg_path, mode="master", extra=extra, stats=stats):
-        try:
-            result = RealtimeBench(scenario, bus).run(timeout_s=60)
-        except BenchError as e:   # reported, not asserted: this is a fact about the machine
-            result = None
-            failure = str(e)
-    drive = json.loads(stats.read_text())
-    if result is None:
-        figures = {"joint_period_us": scenario.controller.joint_period * 1e6,
-                   "failed": failure, "drive": drive}
-        (out / "timing.json").write_text(json.dumps(figures, indent=2) + "\n")
-        return figures
-    lat = result.sync_to_torque_s * 1e6
-    figures = {
-        "joint_period_us": scenario.controller.joint_period * 1e6,
-        "drive_deadline_misses": drive["deadline_misses"],
-        "drive_late_wakeups": drive["late_wakeups"],
-        "drive_max_wake_late_us": drive["max_wake_late_us"],
-        "drive_sync_to_torque_us": drive["sync_to_torque_us"],
-        "bench_sync_to_torque_us": {
-            "p50": float(np.percentile(lat, 50)) if lat.size else None,
-            "p99": float(np.percentile(lat, 99)) if lat.size else None,
-            "max": float(lat.max()) if lat.size else None},
-        "cycles": drive["cycles"],
-        "plant_lag_max_s": result.plant_lag_max_s,
-        "bench_skipped_syncs": result.skipped_syncs,
-        "stop_reason": result.record.stop_reason,
-        "final_drive_state": drive["final_state"],
-    }
-    if result.record.stop_reason == "completed":   # a cut-short run has no step to judge
-        figures["metrics"] = run_metrics(result.record)
-    (out / "timing.json").write_text(json.dumps(figures, indent=2) + "\n")
+    drive = DriveProcess(channel, cfg_path, mode="master", stats=out / "drive.json",
+                         extra=["--deadline-us", str(deadline_us), "--meas-hold-max", "10"],
+                         prefix=prefix)
+    figures = {"transport": f"SocketCAN {channel}",
+               "drive_process": "hdc-drive --mode master",
+               "drive_scheduling": " ".join(prefix) if prefix else "SCHED_OTHER (no chrt)",
+               "deadline_us": deadline_us, "meas_hold_max": 10,
+               "joint_period_us": scenario.controller.joint_period * 1e6,
+               **run_pair(follower, drive.argv, out, timeout_s=180.0)}
+    (out / "figures.json").write_text(json.dumps(figures, indent=2) + "\n")
     return figures
 
 
@@ -221,10 +227,11 @@ def main(argv: list[str] | None = None) -> int:
         records[variant.name] = rec
         print(f"  {variant.name}: {len(rec.frames)} frames, candump log {log}")
     metrics = write_outputs(args.out, records)
+    from hil.bench.realtime import describe
     for ratio, deadline, sub in ((None, 900, "realtime_1kHz"), (1, 9000, "realtime_100Hz")):
-        rt = run_realtime(scenario, args.channel, args.out / sub, ratio, deadline)
-        print(f"  real-time {sub} (drive is cycle master, plant in wall-clock time): "
-              + ", ".join(f"{k} {v}" for k, v in rt.items() if k != "metrics"))
+        rt = run_realtime(args.scenario, args.channel, args.out / sub, ratio, deadline)
+        print(describe(f"real time, {sub}: hdc-drive is the cycle master, the follower answers "
+                       "(figures only)", rt), flush=True)
     (args.out / "environment.json").write_text(json.dumps(
         {"uname": " ".join(os.uname()), "python": sys.version.split()[0]}, indent=2) + "\n")
     print(summary(metrics, records))

@@ -69,7 +69,32 @@ over RK4 because the contact/impact/lift-off decision, the implicit friction and
 all fit one evaluation per substep (fast, no mode freezing, no stage-level chattering), and the
 stiffest free mode (proof mass on its spring, omega = 632 rad/s, zeta = 0.7) needs only
 ``omega dt << 2`` (0.063 at dt = 1e-4).  Torques are held constant over ``step``; the plant
-is deterministic (plain Python floats, fixed operation order).  ``dt`` must be <= 1e-4 s.
+is deterministic (IEEE doubles, fixed operation order).  ``dt`` must be <= 1e-4 s.
+
+Compiled, one model: ``_tip``, ``_eval_at`` and the substep loop ``_substeps`` (with the
+surface's ``surface_local``) are compiled by numba (hil.plant.jit: no fastmath, cached); the
+same functions run as plain Python through ``.py_func``, and tests/hil/test_hil_compiled.py
+checks both give the same bits.  The kernel returns a status code instead of raising;
+``ContactPlant`` turns it into the FloatingPointError and leaves the state as it was.
+
+Why not a higher-order integrator (measured on this model: ``python -m hil.plant.energy_drift``,
+and a classical RK4 on ``plant_dynamics`` for comparison): in free flight one would be cheaper
+-- on the free swing of hil.plant.energy_drift, RK4 at 1 ms (4 evaluations per ms) keeps the
+energy error at 4.6e-5 of the peak kinetic energy (2.2e-6 at 0.5 ms), this scheme at 0.1 ms
+(10 evaluations per ms) at 1.3e-3.  But the paper task
+is in contact from its first step to its last, and there each substep is a velocity-level
+(Moreau) time step: impact and lift-off are decisions per substep and friction is implicit.
+A higher-order scheme would need event location at every impact and lift-off (where it drops
+to first order anyway) and an implicit friction solve per stage: the sticking branch is stiff,
+``gamma lambda / (m_t v_eps)`` = 133 1/s at lambda = 10 N and 1.3e4 1/s at 1000 N (m_t = 15 kg
+at the paper's start point), so an explicit RK4 stage would need dt < 0.2 ms there.  This
+scheme is accurate enough in contact at 0.1 ms: 1 s of frictionless sliding keeps the energy
+error below 2.7e-4 of the peak kinetic energy, and on the 200 ms press-and-slide profile of
+tests/hil/test_hil_integration.py (friction on) the tip is within 2.6 um and the normal force
+within 0.03 N of the dt = 12.5 us solution.  Compiled, the 10 substeps of a 1 ms period cost
+~1 us, less than the Python side of one ``step`` + ``measure`` call: a cheaper integrator would
+not make the bench measurably faster, and a different one would break bit-identity with the
+validated records.  So semi-implicit Euler stays.
 
 Measured accuracy (tests/hil): the tip position converges at first order (error ratio 2.0 per
 halving of dt); with no friction and no dampers the energy error is O(dt) and bounded: over
@@ -94,7 +119,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -109,8 +134,9 @@ from hil.plant.arm_dynamics import (
     jacobian_dot_qdot,
     potential_energy,
 )
+from hil.plant.jit import kernel
 from hil.plant.sensor_imperfections import ImperfectionParams, SensorImperfections
-from hil.plant.surface import Surface
+from hil.plant.surface import Surface, SurfaceParams, normal_undefined, surface_local
 
 if TYPE_CHECKING:  # pragma: no cover
     from hil.scenario import Scenario
@@ -243,6 +269,18 @@ class SensorReading:
     tangential_force: float  # along t (N)
 
 
+_R = TypeVar("_R", "PlantOutputs", "SensorReading")
+
+
+def _frozen(cls: type[_R], fields: dict[str, Any]) -> _R:
+    """An instance of the frozen dataclass ``cls`` (PlantOutputs, SensorReading: no
+    __post_init__) from all its fields, without the generated __init__'s per-field
+    object.__setattr__ (1-3 us; the bench builds both every joint period)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 class _Consts(NamedTuple):
     l1: float
     l2: float
@@ -283,15 +321,41 @@ class _Terms(NamedTuple):
     fe: float
 
 
-def _eval(c: _Consts, q1: float, q2: float, qd1: float, qd2: float, eta: float, etad: float,
-          tau1: float, tau2: float, local: Any) -> _Terms:
-    """Everything of M(x) and f(x, xd, tau) the integrator needs, on plain floats."""
+class _Tip(NamedTuple):
+    c1: float
+    s1: float
+    c12: float
+    s12: float
+    px: float
+    py: float
+    phi: float
+    nx: float
+    ny: float
+    k: float
+
+
+@kernel
+def _tip(c: _Consts, q1: float, q2: float, kind: int, sp: SurfaceParams) -> _Tip:
+    """Tip position p(q) (= forward_kinematics), its trigonometry and the surface's local
+    geometry there (NaN phi where the normal is undefined).  It depends on q only: the substep
+    loop computes it once per substep, for the projection and the next substep's ``_eval_at``."""
     l1, l2 = c.l1, c.l2
     c1, s1 = math.cos(q1), math.sin(q1)
     c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
-    c2, s2 = math.cos(q2), math.sin(q2)
     px = l1 * c1 + l2 * c12
     py = l1 * s1 + l2 * s12
+    phi, nx, ny, k = surface_local(kind, sp, px, py)
+    return _Tip(c1, s1, c12, s12, px, py, phi, nx, ny, k)
+
+
+@kernel
+def _eval_at(c: _Consts, tip: _Tip, q2: float, qd1: float, qd2: float, eta: float, etad: float,
+             tau1: float, tau2: float) -> _Terms:
+    """Everything of M(x) and f(x, xd, tau) the integrator needs, on plain floats, given the
+    tip geometry ``_tip(c, q1, q2, ...)``."""
+    l1, l2 = c.l1, c.l2
+    c1, s1, c12, s12, px, py, phi, nx, ny, k = tip
+    c2, s2 = math.cos(q2), math.sin(q2)
     j11 = -py
     j12 = -l2 * s12
     j21 = px
@@ -299,7 +363,6 @@ def _eval(c: _Consts, q1: float, q2: float, qd1: float, qd2: float, eta: float, 
     w12 = qd1 + qd2
     jdx = -l1 * c1 * qd1 * qd1 - l2 * c12 * w12 * w12
     jdy = -l1 * s1 * qd1 * qd1 - l2 * s12 * w12 * w12
-    phi, nx, ny, k = local(px, py)
     tx, ty = -ny, nx
     sig = 1.0 + eta * k
     jn1 = j11 * nx + j21 * ny
@@ -332,6 +395,14 @@ def _eval(c: _Consts, q1: float, q2: float, qd1: float, qd2: float, eta: float, 
                   b11 + ms2 * jt1 * jt1, b12 + ms2 * jt1 * jt2, b22 + ms2 * jt2 * jt2, f1, f2, fe)
 
 
+@kernel
+def _eval(c: _Consts, q1: float, q2: float, qd1: float, qd2: float, eta: float, etad: float,
+          tau1: float, tau2: float, kind: int, sp: SurfaceParams) -> _Terms:
+    """Everything of M(x) and f(x, xd, tau) the integrator needs (NaN phi where the surface
+    normal is undefined)."""
+    return _eval_at(c, _tip(c, q1, q2, kind, sp), q2, qd1, qd2, eta, etad, tau1, tau2)
+
+
 def _x6(x: ArrayLike, xdot: ArrayLike) -> tuple[float, float, float, float, float, float]:
     xa = np.asarray(x, dtype=float).reshape(3)
     va = np.asarray(xdot, dtype=float).reshape(3)
@@ -344,7 +415,11 @@ def plant_dynamics(arm: ArmParams, sensor: SensorParams, surface: Surface, x: Ar
     ``M xdd = f + G^T lambda + W^T F_t``."""
     q1, q2, qd1, qd2, eta, etad = _x6(x, xdot)
     t1, t2 = (float(v) for v in np.asarray(tau, dtype=float).reshape(2))
-    r = _eval(_consts(arm, sensor), q1, q2, qd1, qd2, eta, etad, t1, t2, surface.local)
+    if not isinstance(surface, Surface):
+        raise TypeError(_NOT_A_SURFACE)
+    r = _eval(_consts(arm, sensor), q1, q2, qd1, qd2, eta, etad, t1, t2, surface.kind, surface.params)
+    if r.phi != r.phi:
+        surface.local(*forward_kinematics(arm, (q1, q2)))       # raises: the normal is undefined
     ms = sensor.mass
     m = np.array(
         [[r.s11 + ms * r.jn1 * r.jn1, r.s12 + ms * r.jn1 * r.jn2, ms * r.jn1],
@@ -411,12 +486,148 @@ def initial_state_on_surface(arm: ArmParams, sensor: SensorParams, surface: Surf
     return PlantState(t=t, q=q, qdot=(0.0, 0.0), eta=eta, eta_dot=0.0)
 
 
+# ------------------------------------------------------------------ the compiled substep loop
+# Layout of the parameter vector the kernels read (ContactPlant._p).
+_N_CONSTS = len(_Consts._fields)
+_P_GAMMA, _P_VEPS, _P_DT, _P_SURFACE = _N_CONSTS, _N_CONSTS + 1, _N_CONSTS + 2, _N_CONSTS + 3
+_N_P = _P_SURFACE + 4
+
+# kernel status codes (numba cannot raise formatted errors: ContactPlant turns them into errors)
+STEP_OK = 0
+STEP_SIG_NONPOSITIVE = 1     # eta reaches the normal field's centre of curvature
+STEP_NORMAL_UNDEFINED = 2    # the tip reaches a point without a surface normal (circle centre)
+STEP_NOT_FINITE = 3          # the state overflowed (huge torques or parameters)
+
+_NOT_A_SURFACE = ("surface must provide kind and params for hil.plant.surface.surface_local and "
+                  "local(px, py) -> (phi, nx, ny, k), e.g. CircleSurface or LineSurface")
+
+
+@kernel
+def _unpack(p: Vec) -> tuple[_Consts, float, float, float, SurfaceParams]:
+    """(consts, gamma, v_eps, dt, surface params) from the parameter vector."""
+    c = _Consts(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12])
+    return (c, p[_P_GAMMA], p[_P_VEPS], p[_P_DT],
+            (p[_P_SURFACE], p[_P_SURFACE + 1], p[_P_SURFACE + 2], p[_P_SURFACE + 3]))
+
+
+# the kernel's state vector: (q1, q2, qd1, qd2, eta, etad) then the output terms at that state
+_N_STATE = 6
+_OUT_TERMS = ("px", "py", "vx", "vy", "nx", "ny", "gap", "vsx", "vsy")
+_N_X = _N_STATE + len(_OUT_TERMS)
+
+
+@kernel
+def _substeps(p: Vec, kind: int, tau1: float, tau2: float, nsub: int, x: Vec, out: Vec,
+              active: bool) -> tuple[int, int, bool, float, float]:
+    """``nsub`` substeps of the model (see the module docstring) from the state ``x[:6]`` =
+    (q1, q2, qd1, qd2, eta, etad) with the contact flag ``active``.  Writes the end state into
+    ``out[:6]`` and the output terms at it into ``out[6:]`` (_OUT_TERMS: tip position and
+    velocity, normal, gap, proof-mass velocity; NaN normal where it is undefined) and returns
+    (status, substeps done, active, normal impulse, friction impulse of the last substep).  On
+    a status other than STEP_OK, ``out[:6]`` holds the state where it stopped."""
+    c, gamma, veps, dt, sp = _unpack(p)
+    ms = c.ms
+    inv_ms = 1.0 / ms
+    isfinite = math.isfinite
+    q1, q2, qd1, qd2, eta, etad = x[0], x[1], x[2], x[3], x[4], x[5]
+    imp = fimp = 0.0
+    status = STEP_OK
+    tip = _tip(c, q1, q2, kind, sp)
+    i = 0
+    while i < nsub:
+        if tip.phi != tip.phi:
+            status = STEP_NORMAL_UNDEFINED
+            break
+        (phi, _nx, _ny, _k, sig, jn1, jn2, jt1, jt2, s11, s12, s22, f1, f2, fe) = _eval_at(
+            c, tip, q2, qd1, qd2, eta, etad, tau1, tau2)
+        if sig <= 0.0:
+            status = STEP_SIG_NONPOSITIVE
+            break
+        det = s11 * s22 - s12 * s12
+        i11 = s22 / det
+        i12 = -s12 / det
+        i22 = s11 / det
+        r1 = f1 - jn1 * fe
+        r2 = f2 - jn2 * fe
+        y1 = i11 * r1 + i12 * r2
+        y2 = i12 * r1 + i22 * r2
+        qd1 += dt * y1
+        qd2 += dt * y2
+        etad += dt * (fe * inv_ms - (jn1 * y1 + jn2 * y2))
+        gap0 = phi + eta
+        un = jn1 * qd1 + jn2 * qd2 + etad           # free normal velocity of the proof mass
+        target = -gap0 / dt if gap0 > 0.0 else 0.0
+        if un < target:
+            active = True
+            dv = target - un
+            imp = ms * dv
+            etad += dv                              # M^-1 G^T P = (0, 0, P/m_s)
+            if gamma > 0.0:
+                z1 = sig * (i11 * jt1 + i12 * jt2)  # top of M^-1 W^T
+                z2 = sig * (i12 * jt1 + i22 * jt2)
+                aww = sig * (jt1 * z1 + jt2 * z2)   # W M^-1 W^T
+                ut = sig * (jt1 * qd1 + jt2 * qd2)  # tangential velocity before friction
+                cap = gamma * imp
+                lim = veps + aww * cap
+                if ut > lim:
+                    fimp = -cap
+                elif ut < -lim:
+                    fimp = cap
+                else:
+                    fimp = -cap * ut / lim
+                qd1 += z1 * fimp
+                qd2 += z2 * fimp
+                etad -= (jn1 * z1 + jn2 * z2) * fimp
+            else:
+                fimp = 0.0
+        else:
+            active = False
+            imp = fimp = 0.0
+        q1 += dt * qd1
+        q2 += dt * qd2
+        eta += dt * etad
+        tip = _tip(c, q1, q2, kind, sp)             # at the new q: projection and next substep
+        if active:
+            if tip.phi != tip.phi:
+                status = STEP_NORMAL_UNDEFINED
+                break
+            eta = -tip.phi                          # exact projection onto gap = 0
+        if not (isfinite(q1) and isfinite(q2) and isfinite(qd1) and isfinite(qd2)
+                and isfinite(eta) and isfinite(etad)):
+            status = STEP_NOT_FINITE
+            break
+        i += 1
+    out[0] = q1
+    out[1] = q2
+    out[2] = qd1
+    out[3] = qd2
+    out[4] = eta
+    out[5] = etad
+    if status == STEP_OK:
+        r = _eval_at(c, tip, q2, qd1, qd2, eta, etad, 0.0, 0.0)
+        vn = r.jn1 * qd1 + r.jn2 * qd2
+        vt = r.jt1 * qd1 + r.jt2 * qd2
+        un = vn + etad                              # v_s = (vn + etad) n + s vt t
+        ut = r.sig * vt
+        out[6] = tip.px
+        out[7] = tip.py
+        out[8] = -tip.py * qd1 - c.l2 * tip.s12 * qd2
+        out[9] = tip.px * qd1 + c.l2 * tip.c12 * qd2
+        out[10] = r.nx
+        out[11] = r.ny
+        out[12] = r.phi + eta
+        out[13] = un * r.nx + ut * -r.ny
+        out[14] = un * r.ny + ut * r.nx
+    return status, i, active, imp, fimp
+
+
 class ContactPlant:
     """Fixed-step emulation of the arm + sensor + surface (see the module docstring).
 
     ``step(tau, duration)`` holds the joint torques constant for ``duration`` (an integer
     multiple of ``dt``); ``outputs()`` gives the exact quantities, ``measure()`` what the
-    sensors report (with the optional imperfections).
+    sensors report (with the optional imperfections).  The substeps run in the compiled
+    kernel ``_substeps``.
     """
 
     def __init__(self, arm: ArmParams, sensor: SensorParams, surface: Surface, *,
@@ -426,7 +637,7 @@ class ContactPlant:
         if not (math.isfinite(dt) and 0.0 < dt <= MAX_DT * (1.0 + 1e-12)):
             raise ValueError(f"dt = {dt!r} s: the plant step must be in (0, {MAX_DT}] s")
         if not isinstance(surface, Surface):
-            raise TypeError("surface must provide local(px, py) -> (phi, nx, ny, k), e.g. CircleSurface")
+            raise TypeError(_NOT_A_SURFACE)
         self.arm = arm
         self.sensor = sensor
         self.surface = surface
@@ -434,8 +645,15 @@ class ContactPlant:
         self.imperfections = SensorImperfections(imperfections)
         self._dt = dt
         self._c = _consts(arm, sensor)
-        self._local = surface.local
-        self.reset(state)
+        self._kind = int(surface.kind)
+        p = np.empty(_N_P)
+        p[:_N_CONSTS] = self._c
+        p[_P_GAMMA] = self.friction.coefficient
+        p[_P_VEPS] = self.friction.v_eps
+        p[_P_DT] = dt
+        p[_P_SURFACE:] = [float(v) for v in surface.params]
+        self._p = p
+        self.reset(state)           # runs the kernel: compiled or loaded now, not in a timed step
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ContactPlant:
@@ -461,152 +679,132 @@ class ContactPlant:
     @property
     def state(self) -> PlantState:
         """Exact current state."""
-        q1, q2, qd1, qd2, eta, etad = self._x
+        q1, q2, qd1, qd2, eta, etad = self._xa[:_N_STATE].tolist()
         return PlantState(self.time, (q1, q2), (qd1, qd2), eta, etad)
 
     def reset(self, state: PlantState) -> None:
         """Set the state (time included), clear the contact history and the imperfections."""
         self._t0 = state.t
         self._nsteps = 0
-        self._x = (float(state.q[0]), float(state.q[1]), float(state.qdot[0]), float(state.qdot[1]),
-                   state.eta, state.eta_dot)
         p = forward_kinematics(self.arm, state.q)
-        self._active = self._local(float(p[0]), float(p[1]))[0] + state.eta <= 1e-12
+        active = bool(self.surface.local(float(p[0]), float(p[1]))[0] + state.eta <= 1e-12)
+        # the state and its output terms live in _xa; the kernel writes into _xb, which is
+        # swapped in on success (a failed call leaves _xa as it was)
+        x = np.empty(_N_X)
+        x[:_N_STATE] = (state.q[0], state.q[1], state.qdot[0], state.qdot[1], state.eta,
+                        state.eta_dot)
+        self._xb = np.empty(_N_X)
+        _substeps(self._p, self._kind, 0.0, 0.0, 0, x, self._xb, active)     # output terms
+        self._xa = self._xb
+        self._xb = x
+        self._active = active
         self._impulse = 0.0
         self._friction_impulse = 0.0
+        self._last_duration = math.nan           # no duration validated yet (NaN equals nothing)
+        self._last_nsub = 0
         self.imperfections.reset()
 
     # ------------------------------------------------------------ integration
     def step(self, tau: ArrayLike, duration: float) -> None:
         """Integrate ``duration`` seconds (an integer multiple of dt) with constant torques."""
-        t = np.asarray(tau, dtype=float).reshape(-1)
-        if t.shape != (2,) or not np.all(np.isfinite(t)):
+        # called every joint period: the common argument types take a short path
+        tau_type = type(tau)
+        if tau_type is np.ndarray and tau.shape == (2,) and tau.dtype == np.float64:  # type: ignore[union-attr]
+            t1, t2 = tau.tolist()                                                  # type: ignore[union-attr]
+        elif (tau_type is tuple or tau_type is list) and len(tau) == 2:                    # type: ignore[arg-type]
+            t1, t2 = float(tau[0]), float(tau[1])                                  # type: ignore[index]
+        else:
+            t = np.asarray(tau, dtype=float).reshape(-1)
+            if t.shape != (2,):
+                raise ValueError(f"tau must be 2 finite joint torques (N m), got {tau!r}")
+            t1, t2 = float(t[0]), float(t[1])
+        if not (math.isfinite(t1) and math.isfinite(t2)):
             raise ValueError(f"tau must be 2 finite joint torques (N m), got {tau!r}")
-        ratio = float(duration) / self._dt
-        n = int(round(ratio))
-        if n < 0 or abs(ratio - n) > 1e-6:
-            raise ValueError(
-                f"duration = {duration!r} s is not a non-negative integer multiple of dt = {self._dt} s"
-            )
+        if duration == self._last_duration:
+            n = self._last_nsub
+        else:
+            ratio = float(duration) / self._dt
+            n = int(round(ratio))
+            if n < 0 or abs(ratio - n) > 1e-6:
+                raise ValueError(
+                    f"duration = {duration!r} s is not a non-negative integer multiple of dt = {self._dt} s"
+                )
+            self._last_duration, self._last_nsub = float(duration), n
         if n:
-            self._advance(float(t[0]), float(t[1]), n)
+            self._advance(t1, t2, n)
 
     def _advance(self, tau1: float, tau2: float, nsub: int) -> None:
-        c = self._c
-        local = self._local
-        dt = self._dt
-        ms = c.ms
-        inv_ms = 1.0 / ms
-        l1, l2 = c.l1, c.l2
-        gamma = self.friction.coefficient
-        veps = self.friction.v_eps
-        cos, sin = math.cos, math.sin
-        q1, q2, qd1, qd2, eta, etad = self._x
-        active = self._active
-        imp = fimp = 0.0
-        i = 0
-        try:
-            for i in range(nsub):
-                (phi, _nx, _ny, _k, sig, jn1, jn2, jt1, jt2, s11, s12, s22, f1, f2, fe) = _eval(
-                    c, q1, q2, qd1, qd2, eta, etad, tau1, tau2, local)
-                if sig <= 0.0:
-                    raise ValueError(f"sensor deflection eta = {eta:.3g} m reaches the normal field's "
-                                     "centre of curvature")
-                det = s11 * s22 - s12 * s12
-                i11 = s22 / det
-                i12 = -s12 / det
-                i22 = s11 / det
-                r1 = f1 - jn1 * fe
-                r2 = f2 - jn2 * fe
-                y1 = i11 * r1 + i12 * r2
-                y2 = i12 * r1 + i22 * r2
-                qd1 += dt * y1
-                qd2 += dt * y2
-                etad += dt * (fe * inv_ms - (jn1 * y1 + jn2 * y2))
-                gap0 = phi + eta
-                un = jn1 * qd1 + jn2 * qd2 + etad           # free normal velocity of the proof mass
-                target = -gap0 / dt if gap0 > 0.0 else 0.0
-                if un < target:
-                    active = True
-                    dv = target - un
-                    imp = ms * dv
-                    etad += dv                              # M^-1 G^T P = (0, 0, P/m_s)
-                    if gamma > 0.0:
-                        z1 = sig * (i11 * jt1 + i12 * jt2)  # top of M^-1 W^T
-                        z2 = sig * (i12 * jt1 + i22 * jt2)
-                        aww = sig * (jt1 * z1 + jt2 * z2)   # W M^-1 W^T
-                        ut = sig * (jt1 * qd1 + jt2 * qd2)  # tangential velocity before friction
-                        cap = gamma * imp
-                        lim = veps + aww * cap
-                        if ut > lim:
-                            fimp = -cap
-                        elif ut < -lim:
-                            fimp = cap
-                        else:
-                            fimp = -cap * ut / lim
-                        qd1 += z1 * fimp
-                        qd2 += z2 * fimp
-                        etad -= (jn1 * z1 + jn2 * z2) * fimp
-                    else:
-                        fimp = 0.0
-                else:
-                    active = False
-                    imp = fimp = 0.0
-                q1 += dt * qd1
-                q2 += dt * qd2
-                eta += dt * etad
-                if active:
-                    eta = -local(l1 * cos(q1) + l2 * cos(q1 + q2), l1 * sin(q1) + l2 * sin(q1 + q2))[0]
-        except (ArithmeticError, ValueError) as exc:
-            # the state is left as it was before this call
-            raise FloatingPointError(
-                f"plant integration failed at t = {self.time + i * dt:.6g} s ({exc}); the state is "
-                "outside the model's range (huge torques or a sensor deflected past the centre of "
-                "curvature); check the torques and the parameters"
-            ) from exc
-        if not all(math.isfinite(v) for v in (q1, q2, qd1, qd2, eta, etad)):
-            raise FloatingPointError(
-                f"plant state became non-finite near t = {self.time + nsub * dt:.6g} s; "
-                "check the torques and the parameters"
-            )
-        self._x = (q1, q2, qd1, qd2, eta, etad)
+        status, done, active, imp, fimp = _substeps(self._p, self._kind, tau1, tau2, nsub,
+                                                    self._xa, self._xb, self._active)
+        if status != STEP_OK:
+            self._fail(status, done)            # the state is left as it was before this call
+        self._xa, self._xb = self._xb, self._xa
         self._active = active
         self._impulse = imp
         self._friction_impulse = fimp
         self._nsteps += nsub
 
+    def _fail(self, status: int, done: int) -> None:
+        t = self.time + done * self._dt
+        q1, q2, _, _, eta, _ = self._xb[:_N_STATE].tolist()      # where the kernel stopped
+        if status == STEP_NOT_FINITE:
+            raise FloatingPointError(
+                f"plant state became non-finite near t = {t + self._dt:.6g} s; "
+                "check the torques and the parameters"
+            )
+        if status == STEP_SIG_NONPOSITIVE:
+            cause = ValueError(f"sensor deflection eta = {eta:.3g} m reaches the normal field's "
+                               "centre of curvature")
+        else:   # STEP_NORMAL_UNDEFINED
+            cause = normal_undefined(*forward_kinematics(self.arm, (q1, q2)).tolist())
+        raise FloatingPointError(
+            f"plant integration failed at t = {t:.6g} s ({cause}); the state is "
+            "outside the model's range (huge torques or a sensor deflected past the centre of "
+            "curvature); check the torques and the parameters"
+        ) from cause
+
     # ------------------------------------------------------------- outputs
+    def _values(self) -> list[float]:
+        """State then output terms (_OUT_TERMS) as floats; raises where the normal is undefined."""
+        v = self._xa.tolist()
+        if v[10] != v[10]:                                  # NaN normal
+            raise normal_undefined(v[6], v[7])
+        return v
+
     def outputs(self) -> PlantOutputs:
         """Exact plant quantities (see PlantOutputs)."""
-        q1, q2, qd1, qd2, eta, etad = self._x
-        c = self._c
-        r = _eval(c, q1, q2, qd1, qd2, eta, etad, 0.0, 0.0, self._local)
-        n = np.array([r.nx, r.ny])
-        t = np.array([-r.ny, r.nx])
-        p = forward_kinematics(self.arm, (q1, q2))
-        v_tip = np.array([-(p[1]) * qd1 - c.l2 * math.sin(q1 + q2) * qd2,
-                          p[0] * qd1 + c.l2 * math.cos(q1 + q2) * qd2])
-        vn = r.jn1 * qd1 + r.jn2 * qd2
-        vt = r.jt1 * qd1 + r.jt2 * qd2
-        v_s = (vn + etad) * n + r.sig * vt * t
+        q1, q2, qd1, qd2, eta, etad, px, py, vx, vy, nx, ny, gap, vsx, vsy = self._values()
         lam = self._impulse / self._dt
         ft = self._friction_impulse / self._dt
-        fn = c.ks * eta
-        return PlantOutputs(
-            t=self.time, q=np.array([q1, q2]), qdot=np.array([qd1, qd2]), eta=eta, eta_dot=etad,
-            tip_position=p, tip_velocity=v_tip, sensor_position=p + eta * n, sensor_velocity=v_s,
-            normal=n, tangent=t, gap=r.phi + eta, in_contact=self._active, contact_force=lam,
-            friction_force=ft, normal_force=fn, force=fn * n + ft * t,
-        )
+        fn = self._c.ks * eta
+        return _frozen(PlantOutputs, {
+            "t": self.time, "q": np.array([q1, q2]), "qdot": np.array([qd1, qd2]), "eta": eta,
+            "eta_dot": etad, "tip_position": np.array([px, py]), "tip_velocity": np.array([vx, vy]),
+            "sensor_position": np.array([px + eta * nx, py + eta * ny]),
+            "sensor_velocity": np.array([vsx, vsy]), "normal": np.array([nx, ny]),
+            "tangent": np.array([-ny, nx]), "gap": gap, "in_contact": self._active,
+            "contact_force": lam, "friction_force": ft, "normal_force": fn,
+            "force": np.array([fn * nx + ft * -ny, fn * ny + ft * nx])})
+
+    def record_values(self) -> tuple[float, float, float, float, float, float, float, float, bool]:
+        """What the bench records per joint cycle, without building PlantOutputs: q1, q2,
+        qd1, qd2, tip x, tip y, the tip velocity along the tangent, the contact force, in
+        contact. The same numbers as outputs() (the tangential velocity by the same numpy
+        product, so the same bits)."""
+        q1, q2, qd1, qd2, _, _, px, py, vx, vy, nx, ny, _, _, _ = self._values()
+        v_t = float(np.array([-ny, nx]) @ np.array([vx, vy]))
+        return q1, q2, qd1, qd2, px, py, v_t, self._impulse / self._dt, self._active
 
     def measure(self) -> SensorReading:
         """Sensor readings at the current time (encoders and force sensor, imperfections applied)."""
-        o = self.outputs()
-        qm, qdm = self.imperfections.joints(o.t, (float(o.q[0]), float(o.q[1])),
-                                            (float(o.qdot[0]), float(o.qdot[1])))
-        fn, ft = self.imperfections.forces(o.normal_force, o.friction_force)
-        return SensorReading(t=o.t, q=np.array(qm), qdot=np.array(qdm),
-                             force=fn * o.normal + ft * o.tangent, normal_force=fn, tangential_force=ft)
+        q1, q2, qd1, qd2, eta, _, _, _, _, _, nx, ny, _, _, _ = self._values()
+        t = self._t0 + self._nsteps * self._dt
+        qm, qdm = self.imperfections.joints(t, (q1, q2), (qd1, qd2))
+        fn, ft = self.imperfections.forces(self._c.ks * eta, self._friction_impulse / self._dt)
+        return _frozen(SensorReading, {
+            "t": t, "q": np.array(qm), "qdot": np.array(qdm),
+            "force": np.array([fn * nx + ft * -ny, fn * ny + ft * nx]),
+            "normal_force": fn, "tangential_force": ft})
 
     def energy(self) -> float:
         """Total mechanical energy (kinetic + gravity + spring), J."""
@@ -617,10 +815,10 @@ class ContactPlant:
         """Joint torques that keep the current configuration at rest with the current spring
         compression and no friction: g(q) - J^T (k_s eta n + m_s (1 + eta k) (g_vec.t) t).
         The second term carries the proof mass's tangential weight (zero at the top of a circle)."""
-        q1, q2, _, _, eta, _ = self._x
+        q1, q2, _, _, eta, _ = self._xa[:_N_STATE].tolist()
         q = (q1, q2)
         p = forward_kinematics(self.arm, q)
-        _, nx, ny, k = self._local(float(p[0]), float(p[1]))
+        _, nx, ny, k = self.surface.local(float(p[0]), float(p[1]))
         n = np.array([nx, ny])
         t = np.array([-ny, nx])
         g_t = -self.arm.gravity * float(t[1])

@@ -72,6 +72,10 @@ class SensorImperfections:
 
     def reset(self) -> None:
         """Forget the differencing history and reseed the noise generator."""
+        p = self.params
+        # ideal encoders pass (q, qdot) through: joints() is called every joint period
+        self._ideal_joints = (p.encoder_quantum == 0.0 and p.velocity_measurement == "exact"
+                              and p.velocity_quantum == 0.0)
         self._rng = np.random.default_rng(self.params.seed)
         self._prev_t: float | None = None
         self._prev_q: tuple[float, float] = (0.0, 0.0)
@@ -80,6 +84,8 @@ class SensorImperfections:
     def joints(self, t: float, q: tuple[float, float], qdot: tuple[float, float]
                ) -> tuple[tuple[float, float], tuple[float, float]]:
         """Measured (q, qdot) from the true ones at time t."""
+        if self._ideal_joints:
+            return q, qdot
         p = self.params
         dq = p.encoder_quantum
         qm = (_quantise(q[0], dq), _quantise(q[1], dq))

@@ -16,8 +16,11 @@ Because these are constant-curvature curves, the level-set curvature satisfies
 ``dH[v] v = -k^2 (2 (n.v) (t.v) t + (t.v)^2 n)``; the plant uses it for the sensor mass's
 velocity-product acceleration.
 
-``local(px, py) -> (phi, nx, ny, k)`` works on plain floats (the plant's inner loop); the other
-methods are numpy conveniences.
+The geometry is one compiled function, ``surface_local(kind, params, px, py) -> (phi, nx, ny,
+k)`` (hil.plant.jit): every surface describes itself as ``(kind, params)``, the plant's compiled
+kernel calls ``surface_local`` per substep and the Python method ``local(px, py)`` calls the same
+function; the other methods are numpy conveniences built on ``local``.  Where the normal is
+undefined (the centre of a circle) ``surface_local`` returns NaNs and ``local`` raises.
 """
 from __future__ import annotations
 
@@ -28,15 +31,125 @@ from typing import Literal, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hil.plant.jit import kernel
+
 Vec = NDArray[np.float64]
 CircleSide = Literal["outside", "inside"]
+SurfaceParams = tuple[float, float, float, float]
 
-__all__ = ["Surface", "SurfaceBase", "CircleSurface", "LineSurface", "CircleSide"]
+__all__ = ["Surface", "SurfaceBase", "CircleSurface", "LineSurface", "CircleSide", "SurfaceParams",
+           "surface_local", "cpython_hypot", "normal_undefined", "CIRCLE_OUTSIDE", "CIRCLE_INSIDE", "LINE"]
+
+# surface kinds of surface_local; params: circle (cx, cy, radius, 0), line (x0, y0, nx, ny)
+CIRCLE_OUTSIDE = 0
+CIRCLE_INSIDE = 1
+LINE = 2
+_T27 = 134217729.0                  # Veltkamp splitter 2**27 + 1
+
+
+@kernel
+def cpython_hypot(x: float, y: float) -> float:
+    """CPython 3.11's ``math.hypot(x, y)`` (Modules/mathmodule.c, vector_norm), operation for
+    operation: lossless power-of-two scaling, Dekker-split exact squares, compensated sums and a
+    differential correction of the square root.  libm's ``hypot`` (what numba would call) differs
+    from it in the last bit for ~0.6 % of arguments, which would break bit-identity with the
+    validated plain-Python plant."""
+    x = abs(x)
+    y = abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    mx = x if x > y else y
+    if mx == 0.0:
+        return mx
+    max_e = math.frexp(mx)[1]
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    frac3 = 0.0
+    if max_e >= -1023:
+        scale = math.ldexp(1.0, -max_e)
+        for v in (x, y):
+            v *= scale
+            t = v * _T27
+            hi = t - (t - v)
+            lo = v - hi
+            v = hi * hi
+            oldcsum = csum
+            csum += v
+            frac1 += (oldcsum - csum) + v
+            v = 2.0 * hi * lo
+            oldcsum = csum
+            csum += v
+            frac2 += (oldcsum - csum) + v
+            frac3 += lo * lo
+        h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+        t = h * _T27
+        hi = t - (t - h)
+        lo = h - hi
+        v = -hi * hi
+        oldcsum = csum
+        csum += v
+        frac1 += (oldcsum - csum) + v
+        v = -2.0 * hi * lo
+        oldcsum = csum
+        csum += v
+        frac2 += (oldcsum - csum) + v
+        v = -lo * lo
+        oldcsum = csum
+        csum += v
+        frac3 += (oldcsum - csum) + v
+        v = csum - 1.0 + (frac1 + frac2 + frac3)
+        return (h + v / (2.0 * h)) / scale
+    for v in (x, y):                # subnormal maximum: ldexp(1, -max_e) would overflow
+        v /= mx
+        v = v * v
+        oldcsum = csum
+        csum += v
+        frac1 += (oldcsum - csum) + v
+    return mx * math.sqrt(csum - 1.0 + frac1)
+
+
+@kernel
+def surface_local(kind: int, params: SurfaceParams, px: float, py: float
+                  ) -> tuple[float, float, float, float]:
+    """(signed distance, normal x, normal y, level-set curvature) at (px, py) of the surface
+    ``(kind, params)``; all NaN where the normal is undefined (within 1e-9 m of a circle's
+    centre)."""
+    if kind == LINE:
+        nx = params[2]
+        ny = params[3]
+        return nx * (px - params[0]) + ny * (py - params[1]), nx, ny, 0.0
+    dx = px - params[0]
+    dy = py - params[1]
+    r = cpython_hypot(dx, dy)
+    if r < 1e-9:
+        return math.nan, math.nan, math.nan, math.nan
+    if kind == CIRCLE_OUTSIDE:
+        return r - params[2], dx / r, dy / r, 1.0 / r
+    return params[2] - r, -dx / r, -dy / r, -1.0 / r
+
+
+def normal_undefined(px: float, py: float) -> ValueError:
+    """The error for a point where surface_local returned NaNs."""
+    return ValueError(f"point ({px:.6g}, {py:.6g}) is at the circle centre: the surface normal is "
+                      "undefined there; keep the tip away from the centre")
 
 
 @runtime_checkable
 class Surface(Protocol):
-    """What the contact plant needs from a surface."""
+    """What the contact plant needs from a surface: its ``(kind, params)`` for surface_local."""
+
+    @property
+    def kind(self) -> int:
+        """CIRCLE_OUTSIDE, CIRCLE_INSIDE or LINE."""
+        ...
+
+    @property
+    def params(self) -> SurfaceParams:
+        """The four floats surface_local reads for this kind."""
+        ...
 
     def local(self, px: float, py: float) -> tuple[float, float, float, float]:
         """(signed distance, normal x, normal y, level-set curvature) at the point (px, py)."""
@@ -51,10 +164,18 @@ def _point(p: ArrayLike) -> tuple[float, float]:
 
 
 class SurfaceBase:
-    """numpy conveniences built on ``local``."""
+    """``local`` and numpy conveniences built on it, for a subclass that sets ``kind`` and
+    ``params``."""
 
-    def local(self, px: float, py: float) -> tuple[float, float, float, float]:  # pragma: no cover
-        raise NotImplementedError
+    kind: int
+    params: SurfaceParams
+
+    def local(self, px: float, py: float) -> tuple[float, float, float, float]:
+        px, py = float(px), float(py)
+        phi, nx, ny, k = surface_local(self.kind, self.params, px, py)
+        if phi != phi and math.isfinite(px) and math.isfinite(py):
+            raise normal_undefined(px, py)
+        return phi, nx, ny, k
 
     def signed_distance(self, p: ArrayLike) -> float:
         """phi(p): distance to the surface, positive on the arm's side."""
@@ -114,18 +235,13 @@ class CircleSurface(SurfaceBase):
         if self.side not in ("outside", "inside"):
             raise ValueError(f"CircleSurface.side = {self.side!r}: must be 'outside' or 'inside'")
 
-    def local(self, px: float, py: float) -> tuple[float, float, float, float]:
-        dx = px - self.centre[0]
-        dy = py - self.centre[1]
-        r = math.hypot(dx, dy)
-        if r < 1e-9:
-            raise ValueError(
-                f"point ({px:.6g}, {py:.6g}) is at the circle centre: the surface normal is "
-                "undefined there; keep the tip away from the centre"
-            )
-        if self.side == "outside":
-            return r - self.radius, dx / r, dy / r, 1.0 / r
-        return self.radius - r, -dx / r, -dy / r, -1.0 / r
+    @property
+    def kind(self) -> int:
+        return CIRCLE_OUTSIDE if self.side == "outside" else CIRCLE_INSIDE
+
+    @property
+    def params(self) -> SurfaceParams:
+        return (self.centre[0], self.centre[1], self.radius, 0.0)
 
     def surface_curvature(self) -> float:
         return 1.0 / self.radius if self.side == "outside" else -1.0 / self.radius
@@ -154,9 +270,13 @@ class LineSurface(SurfaceBase):
             raise ValueError(f"LineSurface.normal_vector = {self.normal_vector!r}: must be non-zero")
         object.__setattr__(self, "normal_vector", (nx / norm, ny / norm))
 
-    def local(self, px: float, py: float) -> tuple[float, float, float, float]:
-        nx, ny = self.normal_vector
-        return nx * (px - self.point[0]) + ny * (py - self.point[1]), nx, ny, 0.0
+    @property
+    def kind(self) -> int:
+        return LINE
+
+    @property
+    def params(self) -> SurfaceParams:
+        return (self.point[0], self.point[1], self.normal_vector[0], self.normal_vector[1])
 
     def surface_curvature(self) -> float:
         return 0.0

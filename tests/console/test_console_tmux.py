@@ -6,8 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+from protocol.parameter_table import load_parameters
+
 from .session import full_session
 from .tmux_console import HDCON, REPO, TmuxConsole
+
+WRITABLE = sum(not p.read_only for p in load_parameters())   # what dump writes
 
 
 def _console(tmp_path: Path, store: Path) -> TmuxConsole:
@@ -41,9 +45,9 @@ def test_bad_input_never_ends_the_session_and_the_shell_explains(tmp_path: Path)
         c.command("list changed", r"every parameter has its default value")
         c.command("set rho1 80", r"rho1 = 80 N m")
         c.command("list changed", r"rho1\s+80\*")
-        c.command(f"dump {dump}", r"dumped 49 parameters \(1 not at their default\)")
+        c.command(f"dump {dump}", rf"dumped {WRITABLE} parameters \(1 not at their default\)")
         c.command("defaults", r"defaults restored")
-        c.command(f"load {dump}", r"loaded 1 changed of 49 parameters")
+        c.command(f"load {dump}", rf"loaded 1 changed of {WRITABLE} parameters")
         c.command("get RHO1", r"rho1 = 80 N m")
         c.command("run --background", r"in the background", 30)
         c.wait_for(r"x", 0.1)

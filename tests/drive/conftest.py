@@ -70,9 +70,9 @@ class DriveHarness:
     def run_until_running(self) -> None:
         for _ in range(25):
             self.cycle_frames()
-        self.send("DRIVE_COMMAND", command=1, argument=0)
+        self.send("DRIVE_COMMAND", command=1, sequence=0)
         assert self.state == self.lib.HDC_DRIVE_ARMED
-        self.send("DRIVE_COMMAND", command=2, argument=0)
+        self.send("DRIVE_COMMAND", command=2, sequence=0)
         for _ in range(10):
             replies = self.cycle_frames()
             if self.state == self.lib.HDC_DRIVE_RUNNING:

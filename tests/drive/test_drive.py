@@ -15,7 +15,7 @@ def test_every_sync_is_answered_with_a_torque_for_that_cycle(harness):
 
 
 def test_enable_needs_a_fresh_measurement_stream(harness):
-    harness.send("DRIVE_COMMAND", command=1, argument=0)     # nothing measured yet
+    harness.send("DRIVE_COMMAND", command=1, sequence=0)     # nothing measured yet
     assert harness.state == harness.lib.HDC_DRIVE_IDLE
     harness.run_until_running()
     assert harness.state == harness.lib.HDC_DRIVE_RUNNING
@@ -24,8 +24,8 @@ def test_enable_needs_a_fresh_measurement_stream(harness):
 def test_start_takes_effect_on_a_task_cycle(harness):
     for _ in range(23):
         harness.cycle_frames()
-    harness.send("DRIVE_COMMAND", command=1, argument=0)
-    harness.send("DRIVE_COMMAND", command=2, argument=0)
+    harness.send("DRIVE_COMMAND", command=1, sequence=0)
+    harness.send("DRIVE_COMMAND", command=2, sequence=0)
     states = []
     for _ in range(10):
         k = harness.cycle
@@ -90,7 +90,7 @@ def test_emergency_stop_zeroes_torque_in_the_next_cycle_even_if_corrupted(harnes
     t = harness.torque(harness.cycle_frames())
     assert t.signals["drive_state"] == 4
     assert t.signals["tau1"] == 0.0 and t.signals["tau2"] == 0.0
-    harness.send("DRIVE_COMMAND", command=3, argument=0)          # clear_fault
+    harness.send("DRIVE_COMMAND", command=3, sequence=0)          # clear_fault
     assert harness.state == harness.lib.HDC_DRIVE_IDLE
 
 

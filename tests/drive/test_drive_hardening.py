@@ -7,10 +7,12 @@ from hil.bench.firmware_config import RunVariant, firmware_config
 from hil.scenario import load_scenario
 from protocol.codec import Protocol
 
+from .requests import request
+
 
 def _param(harness, op: str, param_id: int = 0, value: float = 0.0):
     ops = {"READ": 0, "WRITE": 1, "SAVE": 2, "RESTORE_DEFAULTS": 3}
-    replies = harness.send("PARAM_REQUEST", op=ops[op], param_id=param_id, value=value)
+    replies = request(harness, "PARAM_REQUEST", op=ops[op], param_id=param_id, value=value)
     (r,) = [m for m in replies if m.name == "PARAM_RESPONSE"]
     return r
 
@@ -82,10 +84,13 @@ def test_a_huge_value_for_an_integer_parameter_is_out_of_range(harness):
 
 
 def test_a_trace_read_while_capturing_says_busy(harness):
+    # TRACE_CONFIG and TRACE_TRIGGER each take the grant of a fresh TRACE_READ PREPARE (3)
+    harness.send("TRACE_READ", op=3, start=0, count=1, sequence=0)
     harness.send("TRACE_CONFIG", channels=1, signal1=0, signal2=0, signal3=0, signal4=0,
                  decimation=1)
+    harness.send("TRACE_READ", op=3, start=0, count=1, sequence=0)
     harness.send("TRACE_TRIGGER", mode=1, source=0, pretrigger=0, level=1e9)  # never fires
-    replies = harness.send("TRACE_READ", op=1, start=0, count=1)
+    replies = harness.send("TRACE_READ", op=1, start=0, count=1, sequence=0)
     (st,) = [r for r in replies if r.name == "TRACE_STATUS"]
     assert st.signals["result"] == 2                          # BUSY, not NO_DATA
 
@@ -103,7 +108,7 @@ def test_port_limits_outside_the_table_are_refused():
     fw = drivecore.load("f32")
     drive, cfg, limits = _fresh_drive(fw)
     limits.meas_hold_max = 0xFFFF
-    assert fw.lib.hdc_drive_init(drive, cfg, limits) == fw.lib.HDC_E_SUPERVISION
+    assert fw.lib.hdc_drive_init(drive, cfg, limits) == fw.lib.HDC_E_MEAS_HOLD_MAX
     limits.meas_hold_max = 10                                  # the table's maximum
     assert fw.lib.hdc_drive_init(drive, cfg, limits) == fw.lib.HDC_OK
 

@@ -75,3 +75,23 @@ def test_frictionless_sliding_contact_conserves_energy(side, centre, radius, poi
         assert worst < 2e-3 * kmax, (dt, worst, kmax)
         errors.append(worst)
     assert 1.7 < errors[0] / errors[1] < 2.3, errors
+
+
+def test_energy_drift_at_the_default_step_is_bounded():
+    """What the benchmark prints (hil.plant.energy_drift): the relative energy error at the
+    default dt, friction and dampers off; a wrong term in the model or a changed integrator
+    shows as a larger error (the bounds are ~1.5x the measured 1.3e-3 and 2.4e-4/2.7e-4)."""
+    from hil.plant.energy_drift import energy_drift, rk4_free_swing
+
+    cases = {c.name: c for c in energy_drift()}
+    assert set(cases) == {"free swing", "sliding outside", "sliding inside"}
+    swing = cases["free swing"]
+    assert not swing.always_in_contact and swing.peak_kinetic > 50.0
+    assert 0.0 < swing.final <= swing.worst < 2e-3
+    for name in ("sliding outside", "sliding inside"):
+        c = cases[name]
+        assert c.always_in_contact and c.peak_kinetic > 0.05       # slid without an impact
+        assert 0.0 < c.final <= c.worst < 4e-4, c
+    # the comparison in hil.plant.contact_plant's docstring: in free flight RK4 at 1 ms (4
+    # evaluations per ms) is more accurate than the plant's scheme at 0.1 ms (10 per ms)
+    assert rk4_free_swing(1e-3).worst < 0.1 * swing.worst

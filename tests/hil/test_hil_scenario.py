@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import copy
+import re
 import tomllib
 
 import numpy as np
@@ -67,7 +68,8 @@ def test_unknown_section_is_refused(doc):
 @pytest.mark.parametrize("section, key, value, expected", [
     ("arm", "m1", -25.0, r"\[arm\] m1 = -25.0 is out of range; valid: 0 < m1 <= 10000 kg"),
     ("friction", "coefficient", 3.0, r"\[friction\] coefficient = 3.0 is out of range; valid: 0 <= coefficient <= 2"),
-    ("simulation", "dt", 1e-3, r"\[simulation\] dt = 0.001 is out of range; valid: 0 < dt <= 0.0001 s"),
+    ("simulation", "dt", 1e-3, r"\[simulation\] dt = 0.001 is out of range; valid: 1e-06 <= dt <= 0.0001 s"),
+    ("simulation", "dt", 1e-9, r"\[simulation\] dt = 1e-09 is out of range; valid: 1e-06 <= dt <= 0.0001 s"),
     ("controller", "rho", [100.0, 0.0], r"\[controller\] rho = \[100.0, 0.0\] is out of range"),
     ("sensor", "stiffness", 0.0, r"\[sensor\] stiffness = 0.0 is out of range"),
     ("surface", "side", "under", r"\[surface\] side = 'under' is not allowed; valid: one of 'outside', 'inside'"),
@@ -148,3 +150,52 @@ def test_load_errors_name_the_file(tmp_path):
     minimal.write_text('[arm]\npayload_mass = 2.0\n')
     s = load_scenario(minimal)                               # everything else: the paper's values
     assert s.arm.payload_mass == 2.0 and s.surface.radius == 0.3
+
+
+def test_a_run_too_long_to_finish_is_refused_up_front(doc):
+    doc["simulation"]["dt"] = 1e-6                      # allowed, for a short task
+    doc["task"]["duration"] = 36.0
+    assert parse_scenario(doc).task.duration == 36.0    # 36e6 plant steps: the most taken
+    doc["task"]["duration"] = 100.0
+    with pytest.raises(ScenarioError, match=r"duration = 100.0 s at \[simulation\] dt = 1e-06 s "
+                       r"is 1e\+08 plant steps; at most 36,000,000 .*<= 36 s or raise dt"):
+        parse_scenario(doc)
+
+
+def test_files_that_are_not_scenarios_are_refused_clearly(tmp_path):
+    latin = tmp_path / "latin1.toml"
+    latin.write_bytes('title = "Versuch f\xfcr Kraft"\n'.encode("latin-1"))
+    with pytest.raises(ScenarioError, match=r"latin1.toml: not a text file "
+                       r"\(the byte at offset 18 is not UTF-8\)"):
+        load_scenario(latin)
+    with pytest.raises(ScenarioError, match="is a directory: give a scenario .toml file"):
+        load_scenario(tmp_path)
+
+
+def _paper_main(tmp_path, capsys, text: str | bytes) -> tuple[int, str]:
+    from hil.experiments.paper import main
+    scenario = tmp_path / "bad.toml"
+    scenario.write_bytes(text if isinstance(text, bytes) else text.encode())
+    code = main(["--scenario", str(scenario), "--out", str(tmp_path / "out")])
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("edit, says", [
+    (("dt = 1.0e-4", "dt = 1.0e-9"), r"dt = 1e-09 is out of range; valid: 1e-06 <= dt <= 0.0001 s"),
+    (("task_delay = 0.01 ", "task_delay = 0.015 "), r"task delay|task_delay"),   # the firmware's
+    (("title = ", "titel = "), r"unknown section or key 'titel'"),
+])
+def test_the_paper_entry_point_refuses_a_bad_scenario_with_a_message(tmp_path, capsys, edit, says):
+    """`python -m hil.experiments.paper --scenario BAD`: what is wrong, exit code 2, no
+    traceback and nothing run or written, whoever refuses it (the loader or the firmware)."""
+    text = DEFAULT_SCENARIO.read_text()
+    assert edit[0] in text
+    code, err = _paper_main(tmp_path, capsys, text.replace(edit[0], edit[1]))
+    assert code == 2
+    assert "bad.toml" in err and re.search(says, err), err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_the_paper_entry_point_refuses_a_file_that_is_not_text(tmp_path, capsys):
+    code, err = _paper_main(tmp_path, capsys, b"title = \"\xff\"\n")
+    assert code == 2 and "bad.toml: not a text file" in err, err

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import gzip
+import math
 import shutil
 from collections import Counter
 from pathlib import Path
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from protocol.bus_budget import worst_case_bits
-from host.bus_log import (LogFileNotFound, NoDriveFrames, UnsupportedLogFormat,
+from host.bus_log import (BusLogError, LogFileNotFound, NoDriveFrames, UnsupportedLogFormat,
                           decode_messages, drive_state_names, fault_bit_names, fault_names, read_bus_log,
                           supported_suffixes)
 from protocol.codec import Protocol, load_database
@@ -139,6 +140,30 @@ def test_a_log_without_drive_frames(tmp_path):
     empty = write_log(tmp_path / "empty.blf", [])
     with pytest.raises(NoDriveFrames):
         read_bus_log(empty)
+
+
+def _copies(messages: list[can.Message]) -> list[can.Message]:
+    return [can.Message(timestamp=m.timestamp, arbitration_id=m.arbitration_id,
+                        is_extended_id=False, dlc=m.dlc, data=m.data, is_rx=m.is_rx)
+            for m in messages]
+
+
+@pytest.mark.parametrize("stamp", [math.nan, math.inf, -math.inf, 1e30])
+def test_a_frame_without_a_usable_timestamp_is_refused(tmp_path, synthetic, stamp):
+    """A NaN, infinite or absurd stamp would give a log of duration 0 and NaN segment times;
+    it is refused naming the frame and what a stamp must be (first frame or any later one)."""
+    msgs = _copies(synthetic.messages[:400])
+    msgs[0].timestamp = stamp
+    path = write_log(tmp_path / "stamps.log", msgs)           # candump text: "(nan) ..."
+    with pytest.raises(BusLogError, match=r"stamps.log: frame 1 has the timestamp .*finite"):
+        read_bus_log(path)
+    msgs[0].timestamp = synthetic.messages[0].timestamp
+    msgs[100].timestamp = stamp
+    with pytest.raises(BusLogError, match=r"run: frame 101 has the timestamp"):
+        decode_messages(msgs, source="run")
+    msgs[100].timestamp = synthetic.messages[100].timestamp   # the same frames, stamped
+    assert decode_messages(msgs).duration_s == pytest.approx(
+        synthetic.messages[399].timestamp - synthetic.messages[0].timestamp)
 
 
 def test_state_names_come_from_the_dbc():

@@ -21,7 +21,7 @@ EXPECTED = {  # name: (ID, DLC, period ms or None, sender)
     "TRACE_STATUS": (0x5C1, 8, None, "DRIVE"),
     "TRACE_CONFIG": (0x640, 8, None, "HOST"),
     "TRACE_TRIGGER": (0x641, 8, None, "HOST"),
-    "TRACE_READ": (0x642, 5, None, "HOST"),
+    "TRACE_READ": (0x642, 7, None, "HOST"),
 }
 
 

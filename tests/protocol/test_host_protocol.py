@@ -37,10 +37,10 @@ def test_round_trip_every_message(proto: Protocol, db) -> None:
 
 
 def test_choice_names_are_accepted(proto: Protocol) -> None:
-    rx = Protocol().decode(proto.encode("DRIVE_COMMAND", {"command": "START", "argument": 0}))
+    rx = Protocol().decode(proto.encode("DRIVE_COMMAND", {"command": "START", "sequence": 0}))
     assert rx.signals["command"] == 2
     with pytest.raises(EncodeError, match="'GO' is not one of"):
-        proto.encode("DRIVE_COMMAND", {"command": "GO", "argument": 0})
+        proto.encode("DRIVE_COMMAND", {"command": "GO", "sequence": 0})
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -48,7 +48,7 @@ def test_encoder_refuses_non_finite_values(proto: Protocol, bad: float) -> None:
     with pytest.raises(EncodeError, match=r"'tau1' of TORQUE_CMD .*finite.*\[-655\.36, 655\.34\] Nm"):
         proto.encode("TORQUE_CMD", {**TORQUE, "tau1": bad})
     with pytest.raises(EncodeError, match="'value' of PARAM_REQUEST"):
-        proto.encode("PARAM_REQUEST", {"op": 1, "param_id": 3, "value": bad})
+        proto.encode("PARAM_REQUEST", {"op": 1, "param_id": 3, "sequence": 0, "value": bad})
     assert proto.sender("TORQUE_CMD").counter == 0  # nothing was sent
 
 

@@ -39,8 +39,10 @@ class Process:
 
 
 def _drive(channel: str, store: Path, log: Path) -> Process:
+    # no SYNC watchdog: the plant node waits for every torque, so a VM slowed by a busy
+    # machine is a paused bench, not a dead one (issue 12)
     return Process([str(DRIVE_BINARY), "--interface", channel, "--store", str(store),
-                    "--sync-watchdog-ms", "200"], log)
+                    "--sync-watchdog-ms", "0"], log)
 
 
 def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: Path) -> None:

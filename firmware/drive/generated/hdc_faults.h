@@ -10,7 +10,9 @@ typedef enum {
     HDC_FAULT_SYNC_LOST = 0x0008, /* the drive saw no SYNC for sync_timeout_cycles joint periods */
     HDC_FAULT_CONTROLLER = 0x0010, /* the control core refused its configuration or an input */
     HDC_FAULT_ESTOP = 0x0020, /* EMERGENCY_STOP received */
-    HDC_FAULT_OUTPUT = 0x0040 /* the core's joint torque was not finite */
+    HDC_FAULT_OUTPUT = 0x0040, /* the core's joint torque was not finite */
+    HDC_FAULT_STORE = 0x0080, /* the saved parameter set did not come back intact at boot (store_state: corrupt, recovered or rejected); ARM is refused until this is answered */
+    HDC_FAULT_START_EXPIRED = 0x0100 /* a START was not followed within start_timeout joint cycles by a task cycle with fresh measurements and a usable TASK_SETPOINT, so it was refused */
 } hdc_drive_fault;
 
 #endif

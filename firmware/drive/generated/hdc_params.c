@@ -54,9 +54,19 @@ static const hdc_param_info TABLE[HDC_PARAM_COUNT] = {
     {91u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE, 1.0f, 1000.0f, 20.0f} /* force_max_age */,
     {92u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE, 1.0f, 1000.0f, 50.0f} /* setpoint_max_age */,
     {93u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE, 1.0f, 1000.0f, 5.0f} /* sync_timeout_cycles */,
-    {61440u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 65535.0f, 0.0f} /* param_table_id */,
-    {61441u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 4.2949673e+09f, 0.0f} /* store_sequence */,
-    {61442u, HDC_PARAM_TYPE_ENUM, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 4.0f, 0.0f} /* store_state */
+    {94u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE, 1.0f, 60000.0f, 1000.0f} /* start_timeout */,
+    {240u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 65535.0f, 0.0f} /* param_table_id */,
+    {241u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 4.2949673e+09f, 0.0f} /* store_sequence */,
+    {242u, HDC_PARAM_TYPE_ENUM, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 6.0f, 0.0f} /* store_state */,
+    {243u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 1048575.0f, 0.0f} /* drive_command_number */,
+    {244u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 1048575.0f, 0.0f} /* trace_read_number */,
+    {245u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_request_window */,
+    {246u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_window */,
+    {247u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_min_ok_init */,
+    {248u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_max_error_valid */,
+    {249u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_window */,
+    {250u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_min_ok_init */,
+    {251u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_max_error_valid */
 };
 
 const hdc_param_info *hdc_param_info_at(unsigned index)
@@ -233,6 +243,9 @@ bool hdc_param_get(const hdc_config *cfg, const hdc_drive_limits *limits, uint16
     case HDC_PARAM_SYNC_TIMEOUT_CYCLES:
         *value = (float)limits->sync_timeout_cycles;
         break;
+    case HDC_PARAM_START_TIMEOUT:
+        *value = (float)limits->start_timeout;
+        break;
     default:
         return false;
     }
@@ -388,6 +401,9 @@ bool hdc_param_put(hdc_config *cfg, hdc_drive_limits *limits, uint16_t id, float
         break;
     case HDC_PARAM_SYNC_TIMEOUT_CYCLES:
         limits->sync_timeout_cycles = (uint16_t)value;
+        break;
+    case HDC_PARAM_START_TIMEOUT:
+        limits->start_timeout = (uint16_t)value;
         break;
     default:
         return false;

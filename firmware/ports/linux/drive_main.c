@@ -8,7 +8,9 @@
  *
  * follow (default): lockstep with a cycle master; SYNC(k) closes cycle k and is answered with
  *   TORQUE_CMD(k). If no SYNC comes for --sync-watchdog-ms, the drive counts a missed SYNC
- *   period; sync_timeout_cycles of them fault it to zero torque.
+ *   period; sync_timeout_cycles of them fault it to zero torque. --sync-watchdog-ms 0: no
+ *   watchdog, for a master that runs simulated time (the lockstep bench): a slow bench is a
+ *   paused world, not a dead one; gaps in SYNC's cycle numbers are still bridged or fault.
  * master: the drive keeps the time with absolute deadlines (clock_nanosleep, CLOCK_MONOTONIC):
  *   at t_k it sends SYNC(k), the plant answers with its measurements, and the cycle closes as
  *   soon as they are in or at t_k + --deadline-us (a deadline miss: the last torque is
@@ -201,7 +203,9 @@ static void write_stats(const options *o, const timing_stats *st, const hdc_driv
 
 static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *st)
 {
-    const long long watchdog = o->sync_watchdog_ms * 1000000LL;
+    const int watched = o->sync_watchdog_ms > 0;
+    /* unwatched: wake once a second all the same, to see a stop request */
+    const long long watchdog = watched ? o->sync_watchdog_ms * 1000000LL : 1000000000LL;
     long long last = now_ns();
     while (!stop_requested) {
         const int r = service(fd, drive, last + watchdog, 0, 1, st);
@@ -214,6 +218,8 @@ static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *
             if (o->cycles > 0 && (long)st->cycles >= o->cycles) {
                 break;
             }
+        } else if (!stop_requested && !watched) {
+            last = now_ns(); /* simulated time: waiting for the master is not a fault */
         } else if (!stop_requested) {
             hdc_drive_sync_timeout(drive); /* a watchdog period without SYNC */
             if (flush_tx(fd, drive) != 0) {
@@ -330,8 +336,8 @@ static int parse(int argc, char **argv, options *o)
         }
         ++i;
     }
-    if (o->sync_watchdog_ms < 1 || o->deadline_us < 10) {
-        fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 1, --deadline-us >= 10\n");
+    if (o->sync_watchdog_ms < 0 || o->deadline_us < 10) {
+        fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 0 (0: none), --deadline-us >= 10\n");
         return -1;
     }
     return 0;
@@ -354,7 +360,7 @@ int main(int argc, char **argv)
     if (rc != 0) {
         fprintf(rc > 0 ? stdout : stderr,
                 "usage: hdc-drive [--interface vcan0] [--store FILE | --config FILE] [--mode follow|master]\n"
-                "                 [--sync-watchdog-ms 20] [--deadline-us 800] [--cycles N]\n"
+                "                 [--sync-watchdog-ms 20 (0: none)] [--deadline-us 800] [--cycles N]\n"
                 "                 [--stats FILE] [--meas-hold-max 3]\n");
         return rc > 0 ? 0 : 2;
     }
@@ -387,8 +393,14 @@ int main(int argc, char **argv)
     hdc_drive_boot(&drive, o.store_path != NULL ? &store : NULL);
     fprintf(stderr, "hdc-drive: parameters %s\n",
             drive.store_origin == HDC_STORE_ORIGIN_LOADED ? "loaded from the store"
-            : drive.store_origin == HDC_STORE_ORIGIN_REJECTED ? "REJECTED from the store: defaults"
-            : drive.store_origin == HDC_STORE_ORIGIN_DEFAULTS ? "defaults (the store is empty)"
+            : drive.store_origin == HDC_STORE_ORIGIN_REJECTED
+                ? "REJECTED from the store: defaults; FAULT STORE until acknowledged (clear)"
+            : drive.store_origin == HDC_STORE_ORIGIN_CORRUPT
+                ? "CORRUPT store (no valid copy): defaults; FAULT STORE until acknowledged (clear)"
+            : drive.store_origin == HDC_STORE_ORIGIN_RECOVERED
+                ? "RECOVERED: one copy damaged, the other loaded (maybe older than the last save); "
+                  "FAULT STORE until acknowledged (clear)"
+            : drive.store_origin == HDC_STORE_ORIGIN_DEFAULTS ? "defaults (the store is erased)"
             : "from the configuration (no store)");
     fd = hdc_socketcan_open(o.ifname);
     if (fd < 0) {

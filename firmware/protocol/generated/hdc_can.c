@@ -244,8 +244,8 @@ int hdc_can_drive_command_pack(
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[2] |= pack_left_shift_u8(src_p->command, 0u, 0xffu);
-    dst_p[3] |= pack_left_shift_u16(src_p->argument, 0u, 0xffu);
-    dst_p[4] |= pack_right_shift_u16(src_p->argument, 8u, 0xffu);
+    dst_p[3] |= pack_left_shift_u16(src_p->sequence, 0u, 0xffu);
+    dst_p[4] |= pack_right_shift_u16(src_p->sequence, 8u, 0xffu);
 
     return (5);
 }
@@ -262,8 +262,8 @@ int hdc_can_drive_command_unpack(
     dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
     dst_p->command = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
-    dst_p->argument = unpack_right_shift_u16(src_p[3], 0u, 0xffu);
-    dst_p->argument |= unpack_left_shift_u16(src_p[4], 8u, 0xffu);
+    dst_p->sequence = unpack_right_shift_u16(src_p[3], 0u, 0xffu);
+    dst_p->sequence |= unpack_left_shift_u16(src_p[4], 8u, 0xffu);
 
     return (0);
 }
@@ -339,24 +339,24 @@ bool hdc_can_drive_command_command_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 3.0f));
 }
 
-uint16_t hdc_can_drive_command_argument_encode(float value)
+uint16_t hdc_can_drive_command_sequence_encode(float value)
 {
     return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
 }
 
-float hdc_can_drive_command_argument_decode(uint16_t value)
+float hdc_can_drive_command_sequence_decode(uint16_t value)
 {
     return ((float)value);
 }
 
-bool hdc_can_drive_command_argument_is_in_range(uint16_t value)
+bool hdc_can_drive_command_sequence_is_in_range(uint16_t value)
 {
     (void)value;
 
     return (true);
 }
 
-bool hdc_can_drive_command_argument_is_in_phys_range(float value)
+bool hdc_can_drive_command_sequence_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 65535.0f));
 }
@@ -1512,8 +1512,9 @@ int hdc_can_param_response_pack(
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[1] |= pack_left_shift_u8(src_p->status, 4u, 0xf0u);
-    dst_p[2] |= pack_left_shift_u16(src_p->param_id, 0u, 0xffu);
-    dst_p[3] |= pack_right_shift_u16(src_p->param_id, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u16(src_p->request, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->request, 8u, 0x0fu);
+    dst_p[3] |= pack_left_shift_u8(src_p->op, 4u, 0xf0u);
     memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
@@ -1537,8 +1538,9 @@ int hdc_can_param_response_unpack(
     dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
     dst_p->status = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
-    dst_p->param_id = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
-    dst_p->param_id |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->request = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->request |= unpack_left_shift_u16(src_p[3], 8u, 0x0fu);
+    dst_p->op = unpack_right_shift_u8(src_p[3], 4u, 0xf0u);
     value = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
@@ -1611,34 +1613,52 @@ float hdc_can_param_response_status_decode(uint8_t value)
 
 bool hdc_can_param_response_status_is_in_range(uint8_t value)
 {
-    return (value <= 8u);
+    return (value <= 9u);
 }
 
 bool hdc_can_param_response_status_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 8.0f));
+    return ((value >= 0.0f) && (value <= 9.0f));
 }
 
-uint16_t hdc_can_param_response_param_id_encode(float value)
+uint16_t hdc_can_param_response_request_encode(float value)
 {
     return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
 }
 
-float hdc_can_param_response_param_id_decode(uint16_t value)
+float hdc_can_param_response_request_decode(uint16_t value)
 {
     return ((float)value);
 }
 
-bool hdc_can_param_response_param_id_is_in_range(uint16_t value)
+bool hdc_can_param_response_request_is_in_range(uint16_t value)
 {
-    (void)value;
-
-    return (true);
+    return (value <= 4095u);
 }
 
-bool hdc_can_param_response_param_id_is_in_phys_range(float value)
+bool hdc_can_param_response_request_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 65535.0f));
+    return ((value >= 0.0f) && (value <= 4095.0f));
+}
+
+uint8_t hdc_can_param_response_op_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_param_response_op_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_param_response_op_is_in_range(uint8_t value)
+{
+    return (value <= 3u);
+}
+
+bool hdc_can_param_response_op_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 3.0f));
 }
 
 float hdc_can_param_response_value_encode(float value)
@@ -1951,12 +1971,12 @@ float hdc_can_trace_status_result_decode(uint8_t value)
 
 bool hdc_can_trace_status_result_is_in_range(uint8_t value)
 {
-    return (value <= 3u);
+    return (value <= 4u);
 }
 
 bool hdc_can_trace_status_result_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 3.0f));
+    return ((value >= 0.0f) && (value <= 4.0f));
 }
 
 uint16_t hdc_can_trace_status_recorded_encode(float value)
@@ -2015,8 +2035,8 @@ int hdc_can_param_request_pack(
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[1] |= pack_left_shift_u8(src_p->op, 4u, 0xf0u);
-    dst_p[2] |= pack_left_shift_u16(src_p->param_id, 0u, 0xffu);
-    dst_p[3] |= pack_right_shift_u16(src_p->param_id, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u8(src_p->param_id, 0u, 0xffu);
+    dst_p[3] |= pack_left_shift_u8(src_p->sequence, 0u, 0xffu);
     memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
@@ -2040,8 +2060,8 @@ int hdc_can_param_request_unpack(
     dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
     dst_p->op = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
-    dst_p->param_id = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
-    dst_p->param_id |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->param_id = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
+    dst_p->sequence = unpack_right_shift_u8(src_p[3], 0u, 0xffu);
     value = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
@@ -2122,17 +2142,17 @@ bool hdc_can_param_request_op_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 3.0f));
 }
 
-uint16_t hdc_can_param_request_param_id_encode(float value)
+uint8_t hdc_can_param_request_param_id_encode(float value)
 {
-    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
 }
 
-float hdc_can_param_request_param_id_decode(uint16_t value)
+float hdc_can_param_request_param_id_decode(uint8_t value)
 {
     return ((float)value);
 }
 
-bool hdc_can_param_request_param_id_is_in_range(uint16_t value)
+bool hdc_can_param_request_param_id_is_in_range(uint8_t value)
 {
     (void)value;
 
@@ -2141,7 +2161,29 @@ bool hdc_can_param_request_param_id_is_in_range(uint16_t value)
 
 bool hdc_can_param_request_param_id_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 65535.0f));
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t hdc_can_param_request_sequence_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_param_request_sequence_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_param_request_sequence_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_param_request_sequence_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
 }
 
 float hdc_can_param_request_value_encode(float value)
@@ -2569,11 +2611,11 @@ int hdc_can_trace_read_pack(
     const struct hdc_can_trace_read_t *src_p,
     size_t size)
 {
-    if (size < 5u) {
+    if (size < 7u) {
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 5);
+    memset(&dst_p[0], 0, 7);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -2581,8 +2623,10 @@ int hdc_can_trace_read_pack(
     dst_p[2] |= pack_left_shift_u16(src_p->start, 0u, 0xffu);
     dst_p[3] |= pack_right_shift_u16(src_p->start, 8u, 0xffu);
     dst_p[4] |= pack_left_shift_u8(src_p->count, 0u, 0xffu);
+    dst_p[5] |= pack_left_shift_u16(src_p->sequence, 0u, 0xffu);
+    dst_p[6] |= pack_right_shift_u16(src_p->sequence, 8u, 0xffu);
 
-    return (5);
+    return (7);
 }
 
 int hdc_can_trace_read_unpack(
@@ -2590,7 +2634,7 @@ int hdc_can_trace_read_unpack(
     const uint8_t *src_p,
     size_t size)
 {
-    if (size < 5u) {
+    if (size < 7u) {
         return (-EINVAL);
     }
 
@@ -2600,6 +2644,8 @@ int hdc_can_trace_read_unpack(
     dst_p->start = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
     dst_p->start |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
     dst_p->count = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+    dst_p->sequence = unpack_right_shift_u16(src_p[5], 0u, 0xffu);
+    dst_p->sequence |= unpack_left_shift_u16(src_p[6], 8u, 0xffu);
 
     return (0);
 }
@@ -2667,12 +2713,12 @@ float hdc_can_trace_read_op_decode(uint8_t value)
 
 bool hdc_can_trace_read_op_is_in_range(uint8_t value)
 {
-    return (value <= 2u);
+    return (value <= 3u);
 }
 
 bool hdc_can_trace_read_op_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 2.0f));
+    return ((value >= 0.0f) && (value <= 3.0f));
 }
 
 uint16_t hdc_can_trace_read_start_encode(float value)
@@ -2713,4 +2759,26 @@ bool hdc_can_trace_read_count_is_in_range(uint8_t value)
 bool hdc_can_trace_read_count_is_in_phys_range(float value)
 {
     return ((value >= 1.0f) && (value <= 8.0f));
+}
+
+uint16_t hdc_can_trace_read_sequence_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_trace_read_sequence_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_trace_read_sequence_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool hdc_can_trace_read_sequence_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
 }

@@ -78,7 +78,7 @@ extern "C" {
 #define HDC_CAN_PARAM_REQUEST_LENGTH (8u)
 #define HDC_CAN_TRACE_CONFIG_LENGTH (8u)
 #define HDC_CAN_TRACE_TRIGGER_LENGTH (8u)
-#define HDC_CAN_TRACE_READ_LENGTH (5u)
+#define HDC_CAN_TRACE_READ_LENGTH (7u)
 
 /* Extended or standard frame types. */
 #define HDC_CAN_EMERGENCY_STOP_IS_EXTENDED (0)
@@ -143,6 +143,12 @@ extern "C" {
 #define HDC_CAN_PARAM_RESPONSE_STATUS_BAD_OP_CHOICE (6u)
 #define HDC_CAN_PARAM_RESPONSE_STATUS_BAD_VALUE_CHOICE (7u)
 #define HDC_CAN_PARAM_RESPONSE_STATUS_INVALID_CONFIG_CHOICE (8u)
+#define HDC_CAN_PARAM_RESPONSE_STATUS_STALE_CHOICE (9u)
+
+#define HDC_CAN_PARAM_RESPONSE_OP_READ_CHOICE (0u)
+#define HDC_CAN_PARAM_RESPONSE_OP_WRITE_CHOICE (1u)
+#define HDC_CAN_PARAM_RESPONSE_OP_SAVE_CHOICE (2u)
+#define HDC_CAN_PARAM_RESPONSE_OP_RESTORE_DEFAULTS_CHOICE (3u)
 
 #define HDC_CAN_TRACE_STATUS_STATE_IDLE_CHOICE (0u)
 #define HDC_CAN_TRACE_STATUS_STATE_WAITING_CHOICE (1u)
@@ -153,6 +159,7 @@ extern "C" {
 #define HDC_CAN_TRACE_STATUS_RESULT_BAD_ARGUMENT_CHOICE (1u)
 #define HDC_CAN_TRACE_STATUS_RESULT_BUSY_CHOICE (2u)
 #define HDC_CAN_TRACE_STATUS_RESULT_NO_DATA_CHOICE (3u)
+#define HDC_CAN_TRACE_STATUS_RESULT_STALE_CHOICE (4u)
 
 #define HDC_CAN_PARAM_REQUEST_OP_READ_CHOICE (0u)
 #define HDC_CAN_PARAM_REQUEST_OP_WRITE_CHOICE (1u)
@@ -168,6 +175,7 @@ extern "C" {
 #define HDC_CAN_TRACE_READ_OP_STATUS_CHOICE (0u)
 #define HDC_CAN_TRACE_READ_OP_READ_CHOICE (1u)
 #define HDC_CAN_TRACE_READ_OP_ABORT_CHOICE (2u)
+#define HDC_CAN_TRACE_READ_OP_PREPARE_CHOICE (3u)
 
 /* Frame Names. */
 #define HDC_CAN_EMERGENCY_STOP_NAME "EMERGENCY_STOP"
@@ -194,7 +202,7 @@ extern "C" {
 #define HDC_CAN_DRIVE_COMMAND_CRC_NAME "crc"
 #define HDC_CAN_DRIVE_COMMAND_COUNTER_NAME "counter"
 #define HDC_CAN_DRIVE_COMMAND_COMMAND_NAME "command"
-#define HDC_CAN_DRIVE_COMMAND_ARGUMENT_NAME "argument"
+#define HDC_CAN_DRIVE_COMMAND_SEQUENCE_NAME "sequence"
 #define HDC_CAN_SYNC_CRC_NAME "crc"
 #define HDC_CAN_SYNC_COUNTER_NAME "counter"
 #define HDC_CAN_SYNC_CYCLE_NAME "cycle"
@@ -231,7 +239,8 @@ extern "C" {
 #define HDC_CAN_PARAM_RESPONSE_CRC_NAME "crc"
 #define HDC_CAN_PARAM_RESPONSE_COUNTER_NAME "counter"
 #define HDC_CAN_PARAM_RESPONSE_STATUS_NAME "status"
-#define HDC_CAN_PARAM_RESPONSE_PARAM_ID_NAME "param_id"
+#define HDC_CAN_PARAM_RESPONSE_REQUEST_NAME "request"
+#define HDC_CAN_PARAM_RESPONSE_OP_NAME "op"
 #define HDC_CAN_PARAM_RESPONSE_VALUE_NAME "value"
 #define HDC_CAN_TRACE_DATA_CRC_NAME "crc"
 #define HDC_CAN_TRACE_DATA_COUNTER_NAME "counter"
@@ -248,6 +257,7 @@ extern "C" {
 #define HDC_CAN_PARAM_REQUEST_COUNTER_NAME "counter"
 #define HDC_CAN_PARAM_REQUEST_OP_NAME "op"
 #define HDC_CAN_PARAM_REQUEST_PARAM_ID_NAME "param_id"
+#define HDC_CAN_PARAM_REQUEST_SEQUENCE_NAME "sequence"
 #define HDC_CAN_PARAM_REQUEST_VALUE_NAME "value"
 #define HDC_CAN_TRACE_CONFIG_CRC_NAME "crc"
 #define HDC_CAN_TRACE_CONFIG_COUNTER_NAME "counter"
@@ -268,6 +278,7 @@ extern "C" {
 #define HDC_CAN_TRACE_READ_OP_NAME "op"
 #define HDC_CAN_TRACE_READ_START_NAME "start"
 #define HDC_CAN_TRACE_READ_COUNT_NAME "count"
+#define HDC_CAN_TRACE_READ_SEQUENCE_NAME "sequence"
 
 /**
  * Signals in message EMERGENCY_STOP.
@@ -308,7 +319,7 @@ struct hdc_can_emergency_stop_t {
 /**
  * Signals in message DRIVE_COMMAND.
  *
- * Drive state command, event. A repeated counter is not executed twice.
+ * Drive state command, event. Freshness: a 20-bit request number (sequence * 16 + counter) that must be newer than the last accepted one by 1..16 (E2E_MaxDeltaSequence): a replayed or delayed earlier command never acts (an earlier frame is 2^20 - k ahead, outside the window), while up to 15 frames lost in a row are tolerated (the host resends with the next number). The 4-bit counter alone cannot tell an old frame from a new one: every 16th earlier frame carries the next counter value. The last accepted number is the info parameter drive_command_number.
  *
  * All signal values are as on the CAN bus.
  */
@@ -341,19 +352,19 @@ struct hdc_can_drive_command_t {
     uint8_t command;
 
     /**
-     * Reserved for a command argument; send 0.
+     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
      * Offset: 0
      */
-    uint16_t argument;
+    uint16_t sequence;
 };
 
 /**
  * Signals in message SYNC.
  *
- * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles.
+ * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -389,7 +400,7 @@ struct hdc_can_sync_t {
 /**
  * Signals in message JOINT1_MEAS.
  *
- * Joint 1 measurement, 1 kHz, sent before the SYNC that closes its cycle.
+ * Joint 1 measurement, 1 kHz, sent before the SYNC that closes its cycle. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -434,7 +445,7 @@ struct hdc_can_joint1_meas_t {
 /**
  * Signals in message JOINT2_MEAS.
  *
- * Joint 2 measurement, 1 kHz, sent before the SYNC that closes its cycle.
+ * Joint 2 measurement, 1 kHz, sent before the SYNC that closes its cycle. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -479,7 +490,7 @@ struct hdc_can_joint2_meas_t {
 /**
  * Signals in message TORQUE_CMD.
  *
- * Joint torque command, 1 kHz, one per SYNC.
+ * Joint torque command, 1 kHz, one per SYNC. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -542,7 +553,7 @@ struct hdc_can_torque_cmd_t {
 /**
  * Signals in message FORCE_MEAS.
  *
- * End-effector force measurement in the base frame, 100 Hz: in task cycles, before their SYNC.
+ * End-effector force measurement in the base frame, 100 Hz: in task cycles, before their SYNC. E2E: max delta counter 2; state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -587,7 +598,7 @@ struct hdc_can_force_meas_t {
 /**
  * Signals in message TASK_SETPOINT.
  *
- * Hybrid task set-point, 100 Hz: desired force F_d on the force-controlled axis, desired speed v_d on the velocity-controlled axis (task frame: tangential, normal).
+ * Hybrid task set-point, 100 Hz: desired force F_d on the force-controlled axis, desired speed v_d on the velocity-controlled axis (task frame: tangential, normal). E2E: max delta counter 2; state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -641,7 +652,7 @@ struct hdc_can_task_setpoint_t {
 /**
  * Signals in message DRIVE_STATUS.
  *
- * Drive heartbeat and diagnostics, 100 Hz.
+ * Drive heartbeat and diagnostics, 100 Hz. E2E: max delta counter 2; state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -713,7 +724,7 @@ struct hdc_can_drive_status_t {
 /**
  * Signals in message PARAM_RESPONSE.
  *
- * Parameter service response, event (one per PARAM_REQUEST).
+ * Parameter service response, event: one per PARAM_REQUEST, naming the request it answers (request number and op), so a late answer to an earlier request is never taken for this one.
  *
  * All signal values are as on the CAN bus.
  */
@@ -739,23 +750,32 @@ struct hdc_can_param_response_t {
     /**
      * Result of the request.
      *
-     * Range: 0..8 (0..8 -)
+     * Range: 0..9 (0..9 -)
      * Scale: 1
      * Offset: 0
      */
     uint8_t status;
 
     /**
-     * Parameter the response is about (echo of the request).
+     * Request number (sequence * 16 + counter) of the PARAM_REQUEST this answers.
      *
-     * Range: 0..65535 (0..65535 -)
+     * Range: 0..4095 (0..4095 -)
      * Scale: 1
      * Offset: 0
      */
-    uint16_t param_id;
+    uint16_t request;
 
     /**
-     * Parameter value after the operation (IEEE float32, SI unit of the parameter).
+     * Operation of the PARAM_REQUEST this answers.
+     *
+     * Range: 0..3 (0..3 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t op;
+
+    /**
+     * Parameter value after the operation (IEEE float32, SI unit of the parameter); for STALE the drive's last accepted request number.
      *
      * Range: -3.4e+38..3.4e+38 (-3.4e+38..3.4e+38 -)
      * Scale: 1
@@ -856,7 +876,7 @@ struct hdc_can_trace_status_t {
     /**
      * Result of the request this answers (OK for an event).
      *
-     * Range: 0..3 (0..3 -)
+     * Range: 0..4 (0..4 -)
      * Scale: 1
      * Offset: 0
      */
@@ -884,7 +904,7 @@ struct hdc_can_trace_status_t {
 /**
  * Signals in message PARAM_REQUEST.
  *
- * Parameter service request, event (tuning console).
+ * Parameter service request, event (tuning console). Freshness: a 12-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or it is not executed and answered STALE with the last accepted number (a new host resumes after it). A replay of any of the last 4080 requests never acts; the frame has no room for more bits (param_id is 8 bits to make room for sequence).
  *
  * All signal values are as on the CAN bus.
  */
@@ -919,11 +939,20 @@ struct hdc_can_param_request_t {
     /**
      * Parameter number.
      *
-     * Range: 0..65535 (0..65535 -)
+     * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
      */
-    uint16_t param_id;
+    uint8_t param_id;
+
+    /**
+     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t sequence;
 
     /**
      * Value to write (IEEE float32, SI unit of the parameter); 0 for other operations.
@@ -938,7 +967,7 @@ struct hdc_can_param_request_t {
 /**
  * Signals in message TRACE_CONFIG.
  *
- * Trace buffer set-up, event: channels, the signal of each (protocol/trace.toml indices) and the decimation. Refused while a capture runs.
+ * Trace buffer set-up, event: channels, the signal of each (protocol/trace.toml indices) and the decimation. Refused while a capture runs. Executed only as the one request granted by a fresh TRACE_READ PREPARE just before it (no room for a request number).
  *
  * All signal values are as on the CAN bus.
  */
@@ -1019,7 +1048,7 @@ struct hdc_can_trace_config_t {
 /**
  * Signals in message TRACE_TRIGGER.
  *
- * Trace trigger, event: sets the trigger and arms a capture.
+ * Trace trigger, event: sets the trigger and arms a capture. Executed only as the one request granted by a fresh TRACE_READ PREPARE just before it (no room for a request number).
  *
  * All signal values are as on the CAN bus.
  */
@@ -1082,7 +1111,7 @@ struct hdc_can_trace_trigger_t {
 /**
  * Signals in message TRACE_READ.
  *
- * Trace read-out and control, event.
+ * Trace read-out and control, event. Freshness: a 20-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or answered TRACE_STATUS STALE and not executed; the last accepted number is the info parameter trace_read_number. PREPARE grants exactly one following TRACE_CONFIG or TRACE_TRIGGER, which have no room for a request number: without a fresh PREPARE before it they are not executed.
  *
  * All signal values are as on the CAN bus.
  */
@@ -1108,7 +1137,7 @@ struct hdc_can_trace_read_t {
     /**
      * Operation.
      *
-     * Range: 0..2 (0..2 -)
+     * Range: 0..3 (0..3 -)
      * Scale: 1
      * Offset: 0
      */
@@ -1131,6 +1160,15 @@ struct hdc_can_trace_read_t {
      * Offset: 0
      */
     uint8_t count;
+
+    /**
+     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
+     *
+     * Range: 0..65535 (0..65535 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t sequence;
 };
 
 /**
@@ -1454,7 +1492,7 @@ bool hdc_can_drive_command_command_is_in_phys_range(float value);
  *
  * @return Encoded signal.
  */
-uint16_t hdc_can_drive_command_argument_encode(float value);
+uint16_t hdc_can_drive_command_sequence_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -1463,7 +1501,7 @@ uint16_t hdc_can_drive_command_argument_encode(float value);
  *
  * @return Decoded signal.
  */
-float hdc_can_drive_command_argument_decode(uint16_t value);
+float hdc_can_drive_command_sequence_decode(uint16_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -1472,7 +1510,7 @@ float hdc_can_drive_command_argument_decode(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_drive_command_argument_is_in_range(uint16_t value);
+bool hdc_can_drive_command_sequence_is_in_range(uint16_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
@@ -1485,7 +1523,7 @@ bool hdc_can_drive_command_argument_is_in_range(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_drive_command_argument_is_in_phys_range(float value);
+bool hdc_can_drive_command_sequence_is_in_phys_range(float value);
 
 /**
  * Pack message SYNC.
@@ -3230,7 +3268,7 @@ bool hdc_can_param_response_status_is_in_phys_range(float value);
  *
  * @return Encoded signal.
  */
-uint16_t hdc_can_param_response_param_id_encode(float value);
+uint16_t hdc_can_param_response_request_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -3239,7 +3277,7 @@ uint16_t hdc_can_param_response_param_id_encode(float value);
  *
  * @return Decoded signal.
  */
-float hdc_can_param_response_param_id_decode(uint16_t value);
+float hdc_can_param_response_request_decode(uint16_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -3248,7 +3286,7 @@ float hdc_can_param_response_param_id_decode(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_param_response_param_id_is_in_range(uint16_t value);
+bool hdc_can_param_response_request_is_in_range(uint16_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
@@ -3261,7 +3299,47 @@ bool hdc_can_param_response_param_id_is_in_range(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_param_response_param_id_is_in_phys_range(float value);
+bool hdc_can_param_response_request_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_param_response_op_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_param_response_op_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_param_response_op_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_param_response_op_is_in_phys_range(float value);
 
 /**
  * Encode given signal by applying scaling and offset.
@@ -3981,7 +4059,7 @@ bool hdc_can_param_request_op_is_in_phys_range(float value);
  *
  * @return Encoded signal.
  */
-uint16_t hdc_can_param_request_param_id_encode(float value);
+uint8_t hdc_can_param_request_param_id_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -3990,7 +4068,7 @@ uint16_t hdc_can_param_request_param_id_encode(float value);
  *
  * @return Decoded signal.
  */
-float hdc_can_param_request_param_id_decode(uint16_t value);
+float hdc_can_param_request_param_id_decode(uint8_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -3999,7 +4077,7 @@ float hdc_can_param_request_param_id_decode(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_param_request_param_id_is_in_range(uint16_t value);
+bool hdc_can_param_request_param_id_is_in_range(uint8_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
@@ -4013,6 +4091,46 @@ bool hdc_can_param_request_param_id_is_in_range(uint16_t value);
  * @return true if in range, false otherwise.
  */
 bool hdc_can_param_request_param_id_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t hdc_can_param_request_sequence_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_param_request_sequence_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_param_request_sequence_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_param_request_sequence_is_in_phys_range(float value);
 
 /**
  * Encode given signal by applying scaling and offset.
@@ -4924,6 +5042,46 @@ bool hdc_can_trace_read_count_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool hdc_can_trace_read_count_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_trace_read_sequence_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_trace_read_sequence_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_sequence_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_trace_read_sequence_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

@@ -24,7 +24,15 @@ typedef enum {
     HDC_E_LAW = 18,            /* unknown task-law choice */
     HDC_E_INTEGRAL_LIMIT = 19, /* integral clamp < 0 */
     HDC_E_RETUNE = 20,         /* a running controller may not change rates, structure or model */
-    HDC_E_SUPERVISION = 21     /* a drive supervision limit outside its parameter-table range */
+    HDC_E_SUPERVISION = 21,    /* a drive supervision limit outside its table range (older
+                                * drives; this one names the limit, below) */
+    HDC_E_TORQUE_WIRE = 22,    /* torque saturation above the TORQUE_CMD range (655 N m) */
+    HDC_E_MEAS_HOLD_MAX = 23,  /* the drive's supervision limits outside their table ranges */
+    HDC_E_FORCE_MAX_AGE = 24,
+    HDC_E_SETPOINT_MAX_AGE = 25,
+    HDC_E_SYNC_TIMEOUT = 26,
+    HDC_E_START_TIMEOUT = 27,
+    HDC_E_DRIVE_JOINTS = 28    /* the drive's frames carry exactly two joints */
 } hdc_status;
 
 /* A short English name of the code, for logs and the console. Never NULL. */

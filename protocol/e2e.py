@@ -1,0 +1,228 @@
+"""AUTOSAR E2E profile 2 on the host: the CRC, the sender (counter + CRC) and the receiver
+check, with the same rules and status numbers as firmware/protocol/e2e_p02.h.
+
+The CRC is AUTOSAR's CRC8H2F (polynomial 0x2F, initial value and final XOR 0xFF, not
+reflected) over bytes 1..DLC-1 of the frame and then the data ID of the frame's counter. It is
+table-driven (one 256-entry table built at import): one lookup per byte instead of crccheck's
+bit loop, which was most of the host's time per frame. tests/protocol/test_fast_codec.py checks
+it against cantools.autosar.end_to_end.compute_profile2_crc for every length and data ID.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+from protocol.dbc import COUNTER_RANGE, E2EConfig, EncodeError
+
+CRC8H2F_POLYNOMIAL = 0x2F
+
+
+def _crc8h2f_table(polynomial: int) -> tuple[int, ...]:
+    """table[i] = the CRC register after shifting byte i through it (MSB first)."""
+    table = []
+    for byte in range(256):
+        crc = byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ polynomial) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+        table.append(crc)
+    return tuple(table)
+
+
+CRC8H2F_TABLE = _crc8h2f_table(CRC8H2F_POLYNOMIAL)
+
+
+def profile2_crc(body: Iterable[int], data_id: int) -> int:
+    """CRC8H2F over `body` (bytes 1..DLC-1 of a frame) followed by `data_id`."""
+    table = CRC8H2F_TABLE
+    crc = 0xFF
+    for byte in body:
+        crc = table[crc ^ byte]
+    return table[crc ^ data_id] ^ 0xFF
+
+
+def compute_profile2_crc(payload: bytes | bytearray, data_id: int) -> int | None:
+    """The profile-2 CRC of a whole frame (byte 0 is skipped); None below 2 bytes, as cantools."""
+    if len(payload) < 2:
+        return None
+    return profile2_crc(payload[1:], data_id)
+
+
+def check_profile2_crc(payload: bytes | bytearray, data_id: int) -> bool:
+    """True when byte 0 of `payload` is its profile-2 CRC under `data_id`."""
+    table = CRC8H2F_TABLE  # profile2_crc inlined: one call less per received frame
+    crc = 0xFF
+    for byte in payload[1:]:
+        crc = table[crc ^ byte]
+    return len(payload) >= 2 and table[crc ^ data_id] ^ 0xFF == payload[0]
+
+
+class E2EStatus(IntEnum):
+    """Result of an E2E check; the values equal hdc_e2e_status_t in e2e_p02.h."""
+
+    OK = 0
+    OK_SOME_LOST = 1
+    INITIAL = 2
+    NO_NEW_DATA = 3
+    WRONG_CRC = 4
+    REPEATED = 5
+    WRONG_SEQUENCE = 6
+    BAD_LENGTH = 7
+    BAD_ARGUMENT = 8
+
+    @property
+    def usable(self) -> bool:
+        """True when the frame may be used (the same rule as hdc_e2e_status_usable)."""
+        return self in _USABLE
+
+    @property
+    def is_error(self) -> bool:
+        return self in _ERRORS
+
+
+# Sets, not tuples of E2EStatus.X written in the properties: each member lookup on an enum
+# class costs ~0.1 us and the receiver asks is_error for every frame.
+_USABLE = frozenset({E2EStatus.OK, E2EStatus.OK_SOME_LOST, E2EStatus.INITIAL})
+_ERRORS = frozenset({E2EStatus.WRONG_CRC, E2EStatus.REPEATED, E2EStatus.WRONG_SEQUENCE,
+                     E2EStatus.BAD_LENGTH, E2EStatus.BAD_ARGUMENT})
+# the statuses as module constants for the per-frame check (an enum attribute lookup costs more
+# than the rest of a good frame's check)
+_OK, _OK_SOME_LOST, _INITIAL = E2EStatus.OK, E2EStatus.OK_SOME_LOST, E2EStatus.INITIAL
+_REPEATED, _WRONG_SEQUENCE = E2EStatus.REPEATED, E2EStatus.WRONG_SEQUENCE
+_WRONG_CRC, _BAD_LENGTH = E2EStatus.WRONG_CRC, E2EStatus.BAD_LENGTH
+
+
+@dataclass
+class E2ESender:
+    """Sender state of one message: the counter the next frame carries."""
+
+    config: E2EConfig
+    counter: int = 0
+
+    def protect(self, payload: bytes) -> bytes:
+        """Write the counter into byte 1 and the profile-2 CRC into byte 0."""
+        if len(payload) != self.config.length:
+            raise EncodeError(f"payload has {len(payload)} bytes, the frame has "
+                              f"{self.config.length}")
+        frame = bytearray(payload)
+        frame[1] = (frame[1] & 0xF0) | self.counter
+        frame[0] = profile2_crc(frame[1:], self.config.data_ids[self.counter])
+        self.counter = (self.counter + 1) % COUNTER_RANGE
+        return bytes(frame)
+
+
+@dataclass
+class E2EReceiver:
+    """Receiver state of one message stream (the same rules as hdc_e2e_p02_check)."""
+
+    config: E2EConfig
+    synced: bool = False
+    last_counter: int = 0
+    last_request: int = 0  # request streams: number of the last accepted frame
+    last_status: E2EStatus = E2EStatus.NO_NEW_DATA
+    error_count: int = 0
+    lost_count: int = 0
+    status_count: Counter[E2EStatus] = field(default_factory=Counter)
+
+    def _record(self, status: E2EStatus) -> E2EStatus:
+        self.status_count[status] += 1
+        if status in _ERRORS:
+            self.error_count += 1
+        self.last_status = status
+        return status
+
+    def no_new_data(self) -> E2EStatus:
+        return self._record(E2EStatus.NO_NEW_DATA)
+
+    def check(self, payload: bytes) -> E2EStatus:
+        config = self.config
+        if len(payload) != config.length:
+            return self._record(_BAD_LENGTH)
+        counter = payload[1] & 0x0F
+        if not check_profile2_crc(payload, config.data_ids[counter]):
+            return self._record(_WRONG_CRC)
+        if not self.synced:
+            self.synced, self.last_counter = True, counter
+            return self._record(_INITIAL)
+        delta = (counter - self.last_counter) % COUNTER_RANGE
+        if delta == 0:
+            return self._record(_REPEATED)
+        self.last_counter = counter  # in range: accepted; too far: re-anchor (as the C side)
+        if delta == 1:
+            return self._record(_OK)
+        if delta <= config.max_delta_counter:
+            self.lost_count += delta - 1
+            return self._record(_OK_SOME_LOST)
+        return self._record(_WRONG_SEQUENCE)
+
+    def check_request(self, payload: bytes, sequence: int) -> E2EStatus:
+        """A frame of a request stream (hdc_e2e_p02_check_request): the CRC, then its request
+        number sequence * 16 + counter must be newer than the last accepted one by 1 ..
+        max_delta_sequence; an earlier or far frame is WRONG_SEQUENCE and never re-anchors."""
+        bits = self.config.sequence_bits
+        if bits == 0 or not 0 <= sequence < 1 << bits:
+            return self._record(E2EStatus.BAD_ARGUMENT)
+        if len(payload) != self.config.length:
+            return self._record(E2EStatus.BAD_LENGTH)
+        counter = payload[1] & 0x0F
+        if not check_profile2_crc(payload, self.config.data_ids[counter]):
+            return self._record(E2EStatus.WRONG_CRC)
+        number = sequence << 4 | counter
+        if not self.synced:
+            self.synced, self.last_request, self.last_counter = True, number, counter
+            return self._record(E2EStatus.INITIAL)
+        delta = (number - self.last_request) % (1 << (bits + 4))
+        if delta == 0:
+            return self._record(E2EStatus.REPEATED)
+        if delta > self.config.max_delta_sequence:
+            return self._record(E2EStatus.WRONG_SEQUENCE)
+        self.last_request, self.last_counter = number, counter
+        if delta == 1:
+            return self._record(E2EStatus.OK)
+        self.lost_count += delta - 1
+        return self._record(E2EStatus.OK_SOME_LOST)
+
+
+class E2EState(IntEnum):
+    """State of the E2E state machine; the values equal hdc_e2e_sm_state_t."""
+
+    NODATA = 0
+    INIT = 1
+    VALID = 2
+    INVALID = 3
+
+
+@dataclass
+class E2EStateMachine:
+    """AUTOSAR E2E_SMCheck over a window of check results (the same rules as
+    hdc_e2e_sm_check): usable statuses count as ok, WRONG_CRC/BAD_LENGTH/BAD_ARGUMENT as
+    errors, the rest as neither."""
+
+    config: E2EConfig
+    state: E2EState = E2EState.NODATA
+    window: list[int] = field(default_factory=list)   # 1 ok, 2 error, 0 neither
+
+    def check(self, status: E2EStatus) -> E2EState:
+        (size, min_ok_init, max_err_init, min_ok_valid, max_err_valid, min_ok_invalid,
+         max_err_invalid) = self.config.state_machine
+        if size == 0:
+            raise ValueError("this message has no E2E state machine (E2E_WindowSize 0)")
+        if self.state == E2EState.NODATA:
+            if status == E2EStatus.NO_NEW_DATA:
+                return self.state
+            self.state = E2EState.INIT
+        self.window = (self.window + [1 if status.usable else 2 if status in (
+            E2EStatus.WRONG_CRC, E2EStatus.BAD_LENGTH, E2EStatus.BAD_ARGUMENT) else 0])[-size:]
+        ok, errors = self.window.count(1), self.window.count(2)
+        if self.state == E2EState.INIT:
+            if errors <= max_err_init and ok >= min_ok_init:
+                self.state = E2EState.VALID
+            elif errors > max_err_init:
+                self.state = E2EState.INVALID
+        elif self.state == E2EState.VALID:
+            if errors > max_err_valid or ok < min_ok_valid:
+                self.state = E2EState.INVALID
+        elif errors <= max_err_invalid and ok >= min_ok_invalid:
+            self.state = E2EState.VALID
+        return self.state

@@ -1,0 +1,36 @@
+"""Host requests (DRIVE_COMMAND, PARAM_REQUEST) from the tests of issue 12 items 2-5, filled
+in from the DBC at hand: a signal the test does not name is 0, except a request number's
+high part (`sequence`, if the message has one), which counts up with the E2E counter so
+that every request is newer than the one before (sequence * 16 + counter)."""
+from __future__ import annotations
+
+from typing import Any
+
+_high: dict[tuple[int, str], int] = {}
+
+
+def request(h: Any, name: str, **given: Any) -> list[Any]:
+    names = [s.name for s in h.host.message(name).signals if s.name not in ("crc", "counter")]
+    sigs = {n: given.get(n, 0) for n in names}
+    unknown = set(given) - set(names)
+    assert not unknown, f"{name} has no signals {unknown}"
+    if "sequence" in names and "sequence" not in given:
+        key = (id(h), name)
+        counter = h.host.sender(name).counter
+        if key in _high and counter == 0:
+            _high[key] += 1                       # the counter wrapped: the next sixteen
+        _high.setdefault(key, 0)
+        sigs["sequence"] = _high[key]
+    return h.send(name, **sigs)
+
+
+def command(h: Any, name: str) -> list[Any]:
+    return request(h, "DRIVE_COMMAND", command=name)
+
+
+def param(h: Any, op: str, param_id: int = 0, value: float = 0.0) -> dict[str, Any]:
+    """One parameter request; the answer's signals."""
+    ops = {"READ": 0, "WRITE": 1, "SAVE": 2, "RESTORE_DEFAULTS": 3}
+    replies = request(h, "PARAM_REQUEST", op=ops[op], param_id=param_id, value=value)
+    (r,) = [m for m in replies if m.name == "PARAM_RESPONSE"]
+    return dict(r.signals)
