@@ -35,6 +35,11 @@ HISTORY = Path.home() / ".hdcon_history"
 DEFAULT_STORE = Path(os.environ.get("XDG_STATE_HOME", Path.home() / ".local" / "state")) \
     / "hdcon" / "loopback-store.bin"
 HIDE, SHOW = "\x1b[?25l", "\x1b[?25h"
+# A state command waits this many DRIVE_STATUS reports (task cycles of the drive: 0.2 s of
+# drive time at Ts = 10 ms) for the new state, and gives up on a drive silent this long.
+STATE_REPORTS = 20
+STATUS_SILENCE_S = 10.0
+LOOPBACK_ANSWER_S = 3.0
 
 
 class UsageError(ValueError):
@@ -88,7 +93,10 @@ class Console(cmd.Cmd):
         """scenario: the task file (`run`'s default); loaded: it already read, if the caller has."""
         super().__init__(stdout=stdout)
         self.conn = conn
-        self.client = DriveClient(conn.bus)
+        # the loopback drive is a thread of this process: its answers cannot be lost, only
+        # late on a busy machine, so they are waited for longer than on a bus
+        self.client = DriveClient(conn.bus, timeout=LOOPBACK_ANSWER_S) if conn.bench is not None \
+            else DriveClient(conn.bus)
         self.scenario_path = scenario
         self._recorder: tuple[can.Listener, Path, Any] | None = None
         self._task: tuple[threading.Thread, threading.Event] | None = None
@@ -209,9 +217,24 @@ class Console(cmd.Cmd):
     def _command(self, name: str, wanted: tuple[str, ...], hint: str) -> None:
         self.client.command(name)
         try:
-            self.say(f"drive {self.client.wait_state(wanted, 2.0)}")
+            self.say(f"drive {self._await_state(wanted)}")
         except DriveError as e:
             raise DriveError(f"{e}: {hint}") from None
+
+    def _await_state(self, wanted: tuple[str, ...], reports: int = STATE_REPORTS) -> str:
+        """The drive's state once it is one of `wanted`, counted in its own DRIVE_STATUS
+        reports (one a task cycle): a slow or busy bench takes longer, it is not a refusal.
+        Wall-clock time only tells a drive that stopped reporting (DriveNotAnswering)."""
+        for _ in range(reports):
+            state = self.client.state()
+            if state in wanted:
+                return state
+            self.client.wait_status(STATUS_SILENCE_S)
+        state = self.client.state()
+        if state in wanted:
+            return state
+        raise DriveError(f"the drive stayed {state} for {reports} status reports (wanted "
+                         f"{' or '.join(wanted)})")
 
     def do_arm(self, line: str) -> None:
         """arm: IDLE -> ARMED. The drive arms only with fresh joint and force measurements."""
@@ -667,10 +690,21 @@ class Console(cmd.Cmd):
                     self._task_result = runner.run(stop=stop)
                 except DriveError as e:
                     self._task_result = e
+                finally:
+                    runner.started.set()      # whatever happened, the prompt comes back
             thread = threading.Thread(target=work, name="task", daemon=True)
             self._task = (thread, stop)
             self._task_result, self._task_reported = None, False
             thread.start()
+            # the prompt comes back once the drive is RUNNING (or the start failed), so what
+            # is typed next meets the task running, however slow the machine
+            runner.started.wait()
+            if not runner.ran:
+                thread.join()
+                self._task_reported = True
+                self.failed = True
+                self.say(f"task failed: {self._task_result}")
+                return
             self.say(f"running {path.name} ({duration:g} s) in the background: "
                      "`run result`, `run stop`")
             return

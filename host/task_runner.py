@@ -22,7 +22,7 @@ import can
 
 from hil.bench.lockstep import SYNC_MODULUS
 
-from .drive_client import DriveClient, DriveError
+from .drive_client import DriveClient, DriveError, DriveNotAnswering
 from protocol.parameter_table import ParamSpec
 from .parameters import all_params, by_id, by_name, format_value
 from protocol.codec import Received
@@ -32,6 +32,12 @@ from protocol.codec import Received
 # default 50-cycle limit trip SETPOINT_LOST). A run allows 0.25 s; the drive still holds the
 # last set-point meanwhile, and the measurement streams keep their own tight limits.
 HOST_SETPOINT_AGE_CYCLES = 250.0
+# How long the drive may take to answer ARM and START, in its own joint cycles (drive time: a
+# slow bench is a paused world, not a refusal); the drive itself faults a START it could not
+# act on after start_timeout cycles. Wall-clock time only tells a bench that stopped cycling.
+ARM_CYCLES = 200
+START_CYCLES = 3000
+STALLED_S = 10.0
 
 
 @dataclass
@@ -75,6 +81,9 @@ class TaskRunner:
         self._messages: list[can.Message] = []
         self._state: str | None = None
         self._t = 0.0
+        self._cycles_seen = 0              # TORQUE_CMD frames: the drive's clock as heard here
+        self.started = threading.Event()   # set once the drive is RUNNING, or the start failed
+        self.ran = False                   # the drive became RUNNING for this run
         self.restore: list[tuple[ParamSpec, float]] = []   # the operator's values, put back
 
     def configure(self, progress: Callable[[str], None] = lambda s: None, *,
@@ -118,6 +127,7 @@ class TaskRunner:
         self._messages.append(msg)
         if not isinstance(rx, Received) or rx.name != "TORQUE_CMD":
             return
+        self._cycles_seen += 1
         cycle = int(rx.signals["cycle"])
         state = int(rx.signals["drive_state"])
         if state == 2 and self._k0 is None:
@@ -132,6 +142,28 @@ class TaskRunner:
             self._t = n * self.tj
             self._setpoint((n + self.ratio - half) * self.tj)
 
+    def _await_state(self, wanted: str, cycles: int) -> None:
+        """Wait until the drive reports `wanted`, for `cycles` of its joint cycles; a bench
+        that is slow only takes longer. DriveError when the drive stays in another state or
+        leaves for FAULT or ESTOP, DriveNotAnswering when its cycles stop coming."""
+        start = self._cycles_seen
+        seen, moved = start, time.monotonic()
+        while (state := self.client.state()) != wanted:
+            if state in ("FAULT", "ESTOP"):
+                status = self.client.last_status or {}
+                raise DriveError(f"the drive went {state} (fault bits "
+                                 f"0x{int(status.get('fault_bits', 0)):04X}) instead of {wanted}: "
+                                 "`status` says why")
+            now = time.monotonic()
+            if self._cycles_seen != seen:
+                seen, moved = self._cycles_seen, now
+            elif now - moved > STALLED_S:
+                raise DriveNotAnswering(f"no TORQUE_CMD for {STALLED_S:g} s while waiting for "
+                                        f"{wanted}: is the bench (SYNC) running?")
+            if seen - start > cycles:
+                raise DriveError(f"the drive stayed {state} for {cycles} cycles (wanted {wanted})")
+            time.sleep(0.005)
+
     def run(self, progress: Callable[[float, Received | None], None] | None = None,
             stop: threading.Event | None = None) -> TaskRun:
         out = TaskRun(duration_s=self.scenario.task.duration)
@@ -141,9 +173,11 @@ class TaskRunner:
             self._setpoint(0.0)
             time.sleep(0.05)
             self.client.command("ARM")
-            self.client.wait_state("ARMED", 2.0)
+            self._await_state("ARMED", ARM_CYCLES)
             self.client.command("START")
-            self.client.wait_state("RUNNING", 5.0)
+            self._await_state("RUNNING", START_CYCLES)
+            self.ran = True
+            self.started.set()
             while self._t < self.scenario.task.duration:
                 if stop is not None and stop.is_set():
                     out.stop_reason = "stopped by the operator"
@@ -159,6 +193,7 @@ class TaskRunner:
                 out.completed = True
                 out.stop_reason = "completed"
         finally:
+            self.started.set()
             self.client.command("DISARM")
             self.client.remove_listener(self._on_frame)
         try:

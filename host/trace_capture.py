@@ -5,10 +5,18 @@ The ranges are the wire's (protocol/hdc.dbc TRACE_CONFIG / TRACE_TRIGGER) and th
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.parameter_table import load_trace_signals
+
+from .parameters import parse_number
+
+# Numbers are read as `set` reads them (host.parameters.parse_number): ASCII digits, an optional
+# sign, point and exponent. int() and float() also take "8_0", full-width or other Unicode
+# digits and surrounding blanks, which are not what a person means by a level or a count.
+_WHOLE = re.compile(r"[+-]?[0-9]+")
 
 MAX_CHANNELS = 4
 DECIMATION = (1, 1000)          # TRACE_CONFIG.decimation
@@ -47,10 +55,9 @@ def _option(args: list[str], flag: str, lo: int, hi: int, default: int, usage: s
         raise TraceUsage(f"{flag} needs a number: {usage}")
     text = args[i + 1]
     del args[i:i + 2]
-    try:
-        value = int(text)
-    except ValueError:
-        raise TraceUsage(f"{flag} {text!r} is not a whole number ({lo} .. {hi})") from None
+    if not _WHOLE.fullmatch(text):
+        raise TraceUsage(f"{flag} {text!r} is not a whole number ({lo} .. {hi}, digits 0-9)")
+    value = int(text)
     if not lo <= value <= hi:
         raise TraceUsage(f"{flag} {value} is outside {lo} .. {hi}")
     return value
@@ -88,10 +95,11 @@ def parse_trigger(args: list[str]) -> Trigger:
         if len(rest) != 3:
             raise TraceUsage(f"`trace arm {mode}` needs SIG and {what}: {ARM_USAGE}")
         source = _signal(rest[1])
-        try:
-            level = float(rest[2])
-        except ValueError:
-            raise TraceUsage(f"{what} {rest[2]!r} is not a number") from None
+        parsed = parse_number(rest[2]) if rest[2] == rest[2].strip() else None
+        if parsed is None:
+            raise TraceUsage(f"{what} {rest[2]!r} is not a number (digits 0-9, optional sign, "
+                             "point and exponent)")
+        level = parsed
         if not math.isfinite(level) or (mode == "step" and level <= 0.0):
             raise TraceUsage(f"{what} {rest[2]} must be a finite number"
                              + (" > 0 (a step of either sign)" if mode == "step" else ""))

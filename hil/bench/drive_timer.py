@@ -28,7 +28,7 @@ import numpy as np
 
 import drivecore
 
-from hil.bench.firmware_config import RunVariant, firmware_config
+from hil.bench.firmware_config import firmware_config
 from hil.bench.in_process_drive import InProcessDrive
 from hil.bench.realtime_process import (AbsoluteSleep, LatencyRecord, enter_realtime,
                                         freeze_heap, open_bus)
@@ -177,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--deadline-us must be >= 10")
     scenario = load_scenario(args.scenario)
     fw = drivecore.load("f32")
-    variant = RunVariant(args.variant, args.variant, None if args.variant == "deadbeat" else 0.005)
+    from hil.experiments.paper import VARIANTS   # the paper's two runs: deadbeat, continuous
+    variant = {v.name: v for v in VARIANTS}[args.variant]
     bus = open_bus(args.interface, args.channel, args.port)
     timer = DriveTimer(bus, firmware_config(fw, scenario, variant), fw,
                        deadline_us=args.deadline_us, meas_hold_max=args.meas_hold_max,

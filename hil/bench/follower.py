@@ -42,6 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     ap.add_argument("--duration", type=float, default=None,
                     help="task duration, s (default: the scenario's; a soak runs longer)")
+    ap.add_argument("--rest-after", type=float, default=None,
+                    help="from this time on, s, the tangential speed set-point is 0 (the force "
+                    "held at rest): a soak that goes round the circle would wind the joints "
+                    "past the wire's range (JOINTn_MEAS position) within seconds")
     ap.add_argument("--deadline-us", type=float, default=None,
                     help="the drive's deadline: a SYNC older than this is not answered "
                          "(default 80 %% of the joint period)")
@@ -63,6 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.duration is not None:
         scenario = dataclasses.replace(scenario, task=dataclasses.replace(
             scenario.task, duration=args.duration))
+    if args.rest_after is not None:
+        steps = tuple(st for st in scenario.task.tangential_speed_steps if st[0] < args.rest_after)
+        scenario = dataclasses.replace(scenario, task=dataclasses.replace(
+            scenario.task, tangential_speed_steps=(*steps, (args.rest_after, 0.0))))
     if args.joint_ratio is not None:
         scenario = dataclasses.replace(scenario, controller=dataclasses.replace(
             scenario.controller, joint_ratio=args.joint_ratio))

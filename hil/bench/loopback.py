@@ -22,6 +22,12 @@ from hil.scenario import DEFAULT_SCENARIO, load_scenario
 # The store's geometry on the STM32G474 (two 2 KiB pages, the last of the flash) and on Linux.
 STORE_PAGE_SIZE = 2048
 STORE_PAGES = 2
+# How long the plant waits for the in-process drive's TORQUE_CMD. The drive is served by a
+# thread of this process: it cannot be lost on its own, and a late answer is a busy machine
+# (measured: 1 to 3 answers a run later than the node's 50 ms under two busy loops), which
+# the node's default would count as lost, moving on with the arm held for that cycle while the
+# drive ran: a slow bench must be a paused world, not a different one.
+REPLY_TIMEOUT_S = 5.0
 
 _channels = itertools.count()
 
@@ -72,7 +78,8 @@ class LoopbackBench:
         self.drive = InProcessDrive(self._bus(), cfg, self.fw, store=self._open_store(),
                                     report_tick_time=True).start()
         if self.with_plant:
-            self.node = PlantNode(self.scenario, self._bus(), speed=self.speed).start()
+            self.node = PlantNode(self.scenario, self._bus(), speed=self.speed,
+                                  reply_timeout_s=REPLY_TIMEOUT_S).start()
         return self
 
     def connect(self) -> can.BusABC:

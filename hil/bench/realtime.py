@@ -48,6 +48,8 @@ from hil.plant.contact_plant import ContactPlant, SensorReading
 from hil.scenario import DEFAULT_SCENARIO, Scenario, TaskSpec
 
 IDLE, ARMED = 0, 1
+SAMPLED = ("q", "qdot", "force_normal", "velocity_tangential", "contact_force", "in_contact",
+           "tip")   # the record's columns taken from the plant at a SYNC
 DISARM, ARM, START = 0, 1, 2
 BENCH_TAG = "bench"   # on udp_multicast what we send comes back to us: we drop it by this tag
 
@@ -114,6 +116,7 @@ class RealtimeResult:
     late_answers: int = 0         # answers sent after the answer deadline
     torques_missing: int = 0      # answered cycles whose TORQUE_CMD did not come before the next SYNC
     catch_up_steps: int = 0       # joint periods the plant integrated with the last torque
+    held_rows: int = 0            # record rows of cycles not sampled, holding the last sample
     plant_lag_max_s: float = 0.0  # how far the plant was behind the wall clock at a SYNC
     bus_load_pct: float = 0.0     # worst-case bits of every frame seen, over the run's span
 
@@ -166,6 +169,9 @@ class RealtimeBench:
             "force_desired": np.zeros(n), "velocity_tangential": np.zeros(n),
             "velocity_desired": np.zeros(n), "contact_force": np.zeros(n),
             "in_contact": np.zeros(n, dtype=np.bool_), "tip": np.zeros((n, 2))}
+        for name, column in self._rec.items():
+            if name != "t":   # touch every page now (calloc maps them lazily): no page fault later
+                column.fill(0)
         task = scenario.task
         for i in range(n):   # the set-points are known in advance: no work in the loop
             self._rec["force_desired"][i] = task.normal_force_at(i * self.tj)
@@ -217,8 +223,11 @@ class RealtimeBench:
         k0: int | None = None
         wall0 = 0.0
         rows = 0                   # rows of the record written
+        held = 0                   # rows that repeat the previous sample
         pending_row = -1           # row whose following period the plant has not integrated
         last_k = -1                # last SYNC answered
+        k_seen = -1                # last SYNC read (answered or not) ...
+        i_seen = 0                 # ... and its cycle since k0, counted past the counter's wrap
         last_stamp = 0.0           # its kernel receive stamp (CLOCK_REALTIME)
         last_mono = 0.0            # the same instant on CLOCK_MONOTONIC
         last_m = None
@@ -240,11 +249,10 @@ class RealtimeBench:
                 continue
             if tag is not None and msg.channel == tag:
                 continue   # our own frame, handed back by the bus
+            bits += worst_case_bits(msg.dlc)
             aid = msg.arbitration_id
             if aid != self._sync_id and aid != self._torque_id and aid != self._status_id:
-                bits += worst_case_bits(msg.dlc)
-                continue
-            bits += worst_case_bits(msg.dlc)
+                continue   # the host's and the drive's other frames are not the plant's business
             try:
                 values = proto.decode_values(msg)[1]
             except FrameRejected:
@@ -266,13 +274,16 @@ class RealtimeBench:
                     # the drive runs from cycle k0 = t 0: the SYNC it answers was sampled at
                     # rest (brakes on); its row is the record's first
                     k0 = cyc
+                    i_seen = (k_seen - cyc) % SYNC_MODULUS
                     wall0 = last_mono - ((last_k - cyc) % SYNC_MODULUS) * tj
                     if last_m is not None:
                         self._record_row(0, last_m)
                     rows, pending_row = 1, 0
                 if k0 is None:
                     continue
-                i = (cyc - k0) % SYNC_MODULUS
+                i = i_seen - (k_seen - cyc) % SYNC_MODULUS   # the cycle this torque answers
+                if i < 0:
+                    continue
                 if i < n_task:
                     rec["tau_cmd"][i, 0] = values[i_tau1]
                     rec["tau_cmd"][i, 1] = values[i_tau2]
@@ -293,6 +304,11 @@ class RealtimeBench:
             # ---------------------------------------------------------------- SYNC(k)
             k = int(values[0])
             syncs += 1
+            # cycles since k0 by the gaps between SYNCs: a soak of 60 s and more outlasts the
+            # 60000-cycle counter
+            if k_seen >= 0:
+                i_seen += (k - k_seen) % SYNC_MODULUS
+            k_seen = k
             self.wake_latency.add(int((time.time() - msg.timestamp) * 1e9))
             if left_running_at is not None:
                 lingered += 1
@@ -306,16 +322,20 @@ class RealtimeBench:
             t_task = 0.0
             i = -1
             if k0 is not None:
-                i = (k - k0) % SYNC_MODULUS
+                i = i_seen
                 if i >= n_task:
                     stop_reason = stop_reason or "completed"
                     break
                 t_task = i * tj
                 now_mono = time.monotonic() - (time.time() - msg.timestamp)
+                # the drive's grid: its SYNCs come late (wake-up, transport), never early, so
+                # the earliest arrival marks it
+                wall0 = min(wall0, now_mono - i * tj)
                 if left_running_at is None and not self.hold_plant:
                     # the plant in wall-clock time: periods without a torque, or slots the drive
-                    # skipped, are integrated with the last torque before sampling
-                    slot = round((now_mono - wall0) / tj) * tj
+                    # skipped, are integrated with the last torque before sampling; a SYNC up
+                    # to 3/4 of a period late is still its own slot
+                    slot = int((now_mono - wall0) / tj + 0.25) * tj
                     while self.plant.time + 0.5 * tj < slot:
                         if pending_row >= 0:
                             rec["tau_applied"][pending_row] = tau
@@ -356,6 +376,10 @@ class RealtimeBench:
                 t_first_sync = msg.timestamp
             t_last_sync = msg.timestamp
             if k0 is not None and left_running_at is None:
+                if i > rows:   # cycles not sampled (SYNCs let go): the last sample held
+                    for key in SAMPLED:
+                        rec[key][rows:i] = rec[key][rows - 1]
+                    held += i - rows
                 self._record_row(i, m)   # after the answer: off the SYNC-to-answer path
                 rows = i + 1
                 pending_row = i
@@ -376,7 +400,8 @@ class RealtimeBench:
             record, self.answer_latency.figures_us(), self.wake_latency.figures_us(),
             self.sync_to_torque.figures_us(),
             syncs=syncs, answered=answered, stale_syncs=stale, late_answers=late,
-            torques_missing=missing, catch_up_steps=catch_up, plant_lag_max_s=lag_max,
+            torques_missing=missing, catch_up_steps=catch_up, held_rows=held,
+            plant_lag_max_s=lag_max,
             bus_load_pct=100.0 * bits / (1_000_000 * span))
         if k0 is None and self.stop_answering_after is None:
             raise NeverRunning(
@@ -468,8 +493,10 @@ def run_on_host(scenario_path: Path, out: Path, *, duration: float | None = None
                      "--record", str(out / "record.npz"), *pin(cpu_follower, priority)]
     if duration is not None:
         follower_argv += ["--duration", str(duration)]
-    if soak and duration is not None:   # timing figures for the whole soak, even after a fault
-        follower_argv += ["--linger-cycles", str(int(duration * 1000))]
+    if soak and duration is not None:
+        # the paper task, then its force held at rest (going round the circle would wind the
+        # joints past the wire's range); timing figures for the whole soak, even after a fault
+        follower_argv += ["--rest-after", "1.5", "--linger-cycles", str(int(duration * 1000))]
     drive_argv = [sys.executable, "-m", "hil.bench.drive_timer", *bus,
                   "--deadline-us", str(deadline_us), "--stats", str(out / "drive.json"),
                   *pin(cpu_drive, None if priority is None else priority + 10)]
@@ -523,7 +550,7 @@ def describe(title: str, figures: dict[str, Any]) -> str:
             lines.append(f"  SYNC-to-torque seen by the follower: p50 {t['p50']} us, p99 "
                          f"{t['p99']} us, max {t['max']} us; plant lag max "
                          f"{f['plant_lag_max_s'] * 1e6:.0f} us, catch-up steps "
-                         f"{f['catch_up_steps']}; tracked objects +{f['tracked_objects_growth']},"
+                         f"{f['catch_up_steps']}, record rows held {f.get('held_rows', 0)}; tracked objects +{f['tracked_objects_growth']},"
                          f" max RSS +{f['maxrss_growth_kib']} KiB in the loop")
             lines.append(f"  run: {f['stop_reason']}, {f['cycles_recorded']} cycles recorded")
             m = f.get("metrics")
@@ -561,8 +588,8 @@ def main(argv: list[str] | None = None) -> int:
           "asserted (other work on the machine shows in them)", flush=True)
     runs = [("paper task (1.5 s)", None, "paper")]
     if args.soak_s > 0:
-        runs.append((f"soak ({args.soak_s:g} s, the paper task's set-points held)", args.soak_s,
-                     "soak"))
+        runs.append((f"soak ({args.soak_s:g} s: the paper task, then 20 N held at rest)",
+                     args.soak_s, "soak"))
     for title, duration, sub in runs:
         figures = run_on_host(args.scenario, args.out / sub, duration=duration,
                               deadline_us=args.deadline_us, priority=prio,

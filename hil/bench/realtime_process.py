@@ -120,6 +120,7 @@ class LatencyRecord:
 
     def __init__(self, capacity: int) -> None:
         self.samples = np.zeros(max(capacity, 1), dtype=np.int64)
+        self.samples.fill(0)   # touch every page now: no page fault in the loop
         self.count = 0
         self.dropped = 0
 

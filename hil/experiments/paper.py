@@ -96,7 +96,7 @@ def summary(metrics: dict[str, dict], records: dict[str, RunRecord]) -> str:
             f"{tq['saturated_s'][0]:.3f} / {tq['saturated_s'][1]:.3f} s | contact lost "
             f"{m['contact_lost_s']:.3f} s | bus {m['bus']['frames']} frames, {m['bus']['load_pct']:.1f} %"
             f" load, {m['bus']['e2e_errors']} E2E errors | {rec.stop_reason},"
-            f" {rec.t[-1] / rec.wall_time_s:.1f}x real time")
+            f" {rec.t[-1] / rec.wall_time_s:.2g}x real time")
     return "\n".join(lines)
 
 

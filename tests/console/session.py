@@ -48,32 +48,51 @@ def state_machine(c: TmuxConsole) -> None:
 
 
 def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
-    """A slow task in the background; a locked parameter refused, a live one taken; the live
-    monitor updating; a trace of a force step; a recorded log plotted."""
-    c.command(f"run {TUNING} --background", r"in the background", 30)
-    c.wait_for(r"x", 0.1)
+    """A slow task in the background; a locked parameter refused, a live one taken; a recorded
+    log plotted; the live monitor updating; a trace of a force step.
+
+    Nothing here races the task's clock: the bench never runs faster than real time, so what
+    is done within a few commands of `run` (the prompt comes back once the drive is RUNNING)
+    happens early in its 20 s, and the steps that take long on a busy machine (the trace's
+    downloads and plot) come after anything that needs the task still running."""
+    out = c.command(f"run {TUNING} --background", r"in the background|error: .*", 60)
+    assert "in the background" in out, out
     c.command("status", r"state RUNNING", 30)
     c.command("set ts 0.005", r"refused while the drive is RUNNING: ts is locked", 15)
     c.command("get ts", r"ts = 0\.01 s")
     c.command("set rho2 90", r"rho2 = 90 N m")          # live: taken while running
 
+    # a trace of the task's next force step (10 -> 20 N at t = 4 s, every 4 s), armed early
+    c.command("trace setup force_n force_desired", r"trace: force_n, force_desired")
+    c.command("trace arm step force_desired 5 --pre 20", r"trace armed: step on force_desired")
+
+    # a log recorded while the drive runs: its window holds RUNNING time
+    log = out_dir / "tuning.blf"
+    c.command(f"record {log} 1.5", r"recorded .*tuning\.blf", 30)
+    out = c.command(f"plotlog {log} {out_dir / 'tuning.png'}", r"plot: .*tuning\.png", 60)
+    assert re.search(r"time RUNNING \[s\]", out), out
+    assert (out_dir / "tuning.png").stat().st_size > 10_000
+
     # the monitor redraws in place: the cycle it shows must advance while we watch
     c.send("monitor 4")
     mark = "hdcon> monitor 4"
     first = c.wait_for(r"monitor 4\n(.*\n)*.*cycle\s+\d+", 10)
-    seen_first = _cycles(first[first.rfind(mark):])[-1]
-    time.sleep(2.5)
-    later = c.screen()
-    seen_later = _cycles(later[later.rfind(mark):])[-1]
+    seen = _cycles(first[first.rfind(mark):])[-1:]
+    until = time.monotonic() + 20 * c.slow
+    while time.monotonic() < until:          # what it shows while it runs (4 s)
+        now = c.screen()
+        now = now[now.rfind(mark):]
+        seen += _cycles(now)[-1:]
+        if "hdcon> " in now[len(mark):]:
+            break
+        time.sleep(0.2)
     final = c.wait_for(r"monitor 4\n(.*\n)*hdcon> $", 20)
     final = final[final.rfind(mark):]
-    assert seen_later > seen_first, (seen_first, seen_later)
+    seen.append(_cycles(final)[-1])
+    assert max(seen) > seen[0], seen
     assert "state  RUNNING" in final and "faults none" in final, final
     assert final.count("HDC drive monitor") == 1, f"the monitor must redraw in place:\n{final}"
 
-    # a trace of the task's next force step (10 -> 20 N at t = 4 s, every 4 s)
-    c.command("trace setup force_n force_desired", r"trace: force_n, force_desired")
-    c.command("trace arm step force_desired 5 --pre 20", r"trace armed: step on force_desired")
     deadline = time.monotonic() + 90 * c.slow
     while True:
         out = c.command("trace status", r"trace \w+:")
@@ -94,12 +113,10 @@ def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
     c.command(f"trace get {out_dir / 'step.png'}", r"-> .*step\.png", 120)
     assert (out_dir / "step.png").stat().st_size > 10_000
 
-    log = out_dir / "tuning.blf"
-    c.command(f"record {log} 1.5", r"recorded .*tuning\.blf", 30)
-    out = c.command(f"plotlog {log} {out_dir / 'tuning.png'}", r"plot: .*tuning\.png", 60)
-    assert re.search(r"time RUNNING \[s\]", out), out
-    assert (out_dir / "tuning.png").stat().st_size > 10_000
-    c.command("run stop", r"task stopped", 30)
+    # the task is stopped, or (a slow console on a fast bench) has completed its 20 s
+    out = c.command("run stop", r"task stopped|error: no task is running", 30)
+    if "no task is running" in out:
+        assert "[run] the background task ended: completed" in c.screen(), c.screen()[-3000:]
     c.command("status", r"state IDLE", 15)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from protocol.parameter_table import load_parameters
@@ -49,13 +50,15 @@ def test_bad_input_never_ends_the_session_and_the_shell_explains(tmp_path: Path)
         c.command("defaults", r"defaults restored")
         c.command(f"load {dump}", rf"loaded 1 changed of {WRITABLE} parameters")
         c.command("get RHO1", r"rho1 = 80 N m")
-        c.command("run --background", r"in the background", 30)
-        c.wait_for(r"x", 0.1)
-        deadline_cmds = 0
-        while "[run] the background task ended: completed" not in c.screen():
-            c.command("status", r"state \w+", 15)       # the notice comes at a prompt
-            deadline_cmds += 1
-            assert deadline_cmds < 60, c.screen()[-2000:]
+        c.command("run --background", r"in the background", 60)
+        # the notice comes at a prompt; the 1.5 s task takes what the bench takes (never less
+        # than real time, more on a busy machine), not a number of commands
+        deadline = time.monotonic() + 120 * c.slow
+        while "[run] the background task ended" not in c.screen():
+            c.command("status", r"state \w+", 15)
+            assert time.monotonic() < deadline, c.screen()[-2000:]
+            time.sleep(0.5)
+        assert "[run] the background task ended: completed" in c.screen(), c.screen()[-2000:]
         c.command("run result", r"faults seen", 30)
         c.send("quit")
         c.wait_for(r"CONSOLE-EXITED 0", 15)

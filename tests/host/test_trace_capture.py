@@ -33,7 +33,7 @@ def test_a_level_trigger_needs_its_signal_and_level():
     for bad, why in ((["rising", "force_n"], "needs SIG and LEVEL"),
                      (["step", "force_n", "abc"], "SIZE 'abc' is not a number"),
                      (["step", "force_n", "-1"], "> 0"),
-                     (["rising", "force_n", "nan"], "finite"),
+                     (["rising", "force_n", "nan"], "not a number"),
                      (["sideways"], "trigger 'sideways'"),
                      (["fault", "force_n"], "takes no signal"),
                      (["immediate", "--pre", "20"], "no history"),
@@ -47,3 +47,26 @@ def test_the_output_format_is_checked_before_a_download():
     assert output_kind(Path("a.PNG")) == "png"
     with pytest.raises(TraceUsage, match=r"\.csv or an image"):
         output_kind(Path("a.txt"))
+
+
+@pytest.mark.parametrize("text", ["8_0", "\uff18\uff10", "\u0668\u0660", " 80", "80 ", "0x50",
+                                  "1,5", "", "+", "e5", "inf", "nan", "infinity"])
+def test_numbers_are_plain_ascii_decimals_as_set_reads_them(text: str) -> None:
+    """`8_0`, full-width and Arabic-Indic digits, blanks and words are refused, for a trigger
+    level and for a whole-number option alike: what is armed is what was typed."""
+    with pytest.raises(TraceUsage, match="not a number"):
+        parse_trigger(["rising", "force_n", text])
+    with pytest.raises(TraceUsage, match="not a whole number"):
+        parse_trigger(["fault", "--pre", text])
+    with pytest.raises(TraceUsage, match="not a whole number"):
+        parse_setup(["force_n", "--decimation", text])
+
+
+def test_plain_decimals_in_every_form_set_takes_are_read():
+    for text, value in (("80", 80.0), ("-3.5", -3.5), ("+2", 2.0), (".5", 0.5), ("5.", 5.0),
+                        ("1e1", 10.0), ("2.5E-1", 0.25)):
+        assert parse_trigger(["rising", "force_n", text]).level == value
+    assert parse_trigger(["fault", "--pre", "+20"]).pretrigger_pct == 20
+    assert parse_setup(["force_n", "--decimation", "007"]).decimation == 7
+    with pytest.raises(TraceUsage, match="finite"):
+        parse_trigger(["rising", "force_n", "1e400"])      # a decimal too big for a float

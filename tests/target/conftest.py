@@ -35,8 +35,10 @@ def _vcan(config: pytest.Config, store: Path) -> tuple[can.BusABC, can.BusABC, A
     if not socketcan_available(channel):
         pytest.skip(f"--target vcan: no SocketCAN {channel} here (`make hil-vcan` runs this "
                     "suite inside a VM with vcan)")
+    # no wall-clock SYNC watchdog: the plant node is the cycle master, and under TCG on a busy
+    # machine it may stall longer than any watchdog a real master would need (a paused world)
     proc = subprocess.Popen([str(DRIVE_BINARY), "--interface", channel, "--store", str(store),
-                             "--sync-watchdog-ms", "200"], stderr=subprocess.DEVNULL)
+                             "--sync-watchdog-ms", "0"], stderr=subprocess.DEVNULL)
     time.sleep(0.5)
     return (can.Bus(interface="socketcan", channel=channel),
             can.Bus(interface="socketcan", channel=channel), proc)
