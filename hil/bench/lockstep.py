@@ -26,49 +26,13 @@ import numpy as np
 from protocol.codec import (RUNNING, SYNC_MODULUS, EncodeError, FrameRejected, Protocol,
                             ProtocolError, SignalValue, choices)
 
+from hil.bench.bench_frames import DriveCommands, PlantFrames
 from hil.plant.contact_plant import ContactPlant, SensorReading
-from hil.scenario import Scenario, TaskSpec
+from hil.scenario import Scenario
 
 DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
 __all__ = ["RUNNING", "SYNC_MODULUS", "Bench", "BenchError", "BenchTiming", "LoggedFrame",
-           "PlantFrames", "RunRecord", "measurement_frames"]
-
-
-def measurement_frames(m: SensorReading, task: TaskSpec, t_task: float, sign: float,
-                       task_frames: bool) -> list[tuple[str, dict[str, float]]]:
-    """The frames the plant side sends for one cycle, in order: in task cycles the force
-    reading and the set-point (the normal axis is force controlled, Section 5), then one
-    measurement per joint. Shared by the lockstep and the real-time bench."""
-    frames: list[tuple[str, dict[str, float]]] = []
-    if task_frames:
-        frames.append(("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])}))
-        frames.append(("TASK_SETPOINT", {"force_axes": 2, "f_d": task.normal_force_at(t_task),
-                                         "v_d": sign * task.tangential_speed_at(t_task)}))
-    for j, name in enumerate(("JOINT1_MEAS", "JOINT2_MEAS")):
-        frames.append((name, {"position": float(m.q[j]), "velocity": float(m.qdot[j])}))
-    return frames
-
-
-class PlantFrames:
-    """The plant side's frames of one cycle, as `measurement_frames` lists them, encoded through
-    the codec's precompiled encoders: the hot loop builds no dict per frame."""
-
-    def __init__(self, proto: Protocol) -> None:
-        self._force = proto.encoder("FORCE_MEAS")
-        self._setpoint = proto.encoder("TASK_SETPOINT")
-        self._joints = (proto.encoder("JOINT1_MEAS"), proto.encoder("JOINT2_MEAS"))
-
-    def frames(self, m: SensorReading, task: TaskSpec, t_task: float, sign: float,
-               task_frames: bool) -> list[can.Message]:
-        out = []
-        if task_frames:
-            out.append(self._force(float(m.force[0]), float(m.force[1])))
-            out.append(self._setpoint(2, task.normal_force_at(t_task),
-                                      sign * task.tangential_speed_at(t_task)))
-        q, qd = m.q, m.qdot
-        out.append(self._joints[0](float(q[0]), float(qd[0])))
-        out.append(self._joints[1](float(q[1]), float(qd[1])))
-        return out
+           "RunRecord"]
 
 
 class BenchError(RuntimeError):
@@ -154,7 +118,7 @@ class Bench:
         self._last_status: tuple[SignalValue, ...] = ()
         self.measurement: SensorReading | None = None  # the reading sent in the current cycle
         self._plant_frames = PlantFrames(self.proto)
-        self._command = self.proto.encoder("DRIVE_COMMAND")
+        self._command = DriveCommands(self.proto)
         self._sync = self.proto.encoder("SYNC")
         status = self.proto.layout("DRIVE_STATUS")
         self._status_fields = status.signal_names
@@ -217,7 +181,7 @@ class Bench:
         # one sensor reading per cycle: what is sent is what is recorded (noise, differencing)
         m = self.measurement = self.plant.measure()
         if command is not None:
-            self._send(self._command(command, 0))
+            self._send(self._command(command))
         for msg in self._plant_frames.frames(m, self.scenario.task, t_task, self.sign,
                                              k % self.ratio == 0):
             self._send(msg)

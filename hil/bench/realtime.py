@@ -42,10 +42,11 @@ import numpy as np
 from protocol.bus_budget import worst_case_bits
 from protocol.codec import EncodeError, FrameRejected, Protocol, ProtocolError
 
+from hil.bench.bench_frames import DriveCommands, PlantFrames
 from hil.bench.lockstep import DRIVE_STATES, RUNNING, SYNC_MODULUS, BenchError, RunRecord
 from hil.bench.realtime_process import LatencyRecord
-from hil.plant.contact_plant import ContactPlant, SensorReading
-from hil.scenario import DEFAULT_SCENARIO, Scenario, TaskSpec
+from hil.plant.contact_plant import ContactPlant
+from hil.scenario import DEFAULT_SCENARIO, Scenario
 
 IDLE, ARMED = 0, 1
 SAMPLED = ("q", "qdot", "force_normal", "velocity_tangential", "contact_force", "in_contact",
@@ -54,54 +55,12 @@ DISARM, ARM, START = 0, 1, 2
 BENCH_TAG = "bench"   # on udp_multicast what we send comes back to us: we drop it by this tag
 
 
-class PlantFrames:
-    """The plant side's frames of one cycle, in the order of lockstep.measurement_frames (in
-    task cycles the force reading and the set-point, then one measurement per joint), through
-    the codec's positional encoders: no dict per frame."""
-
-    def __init__(self, proto: Protocol) -> None:
-        self._force = proto.encoder("FORCE_MEAS")
-        self._setpoint = proto.encoder("TASK_SETPOINT")
-        self._joint1 = proto.encoder("JOINT1_MEAS")
-        self._joint2 = proto.encoder("JOINT2_MEAS")
-
-    def frames(self, m: SensorReading, task: TaskSpec, t_task: float, sign: float,
-               task_frames: bool) -> list[can.Message]:
-        q, qd = m.q, m.qdot
-        joints = [self._joint1(float(q[0]), float(qd[0])), self._joint2(float(q[1]), float(qd[1]))]
-        if not task_frames:
-            return joints
-        return [self._force(float(m.force[0]), float(m.force[1])),
-                self._setpoint(2, task.normal_force_at(t_task),
-                               sign * task.tangential_speed_at(t_task)), *joints]
-
-
 class NeverRunning(BenchError):
     """The drive never started; `result` holds the timing figures of what happened."""
 
     def __init__(self, text: str, result: RealtimeResult) -> None:
         super().__init__(text)
         self.result = result
-
-
-class DriveCommands:
-    """DRIVE_COMMAND frames. Where hdc.dbc gives the command a request number (sequence * 16 +
-    the E2E counter, which the drive accepts only if newer than the last), the sequence steps
-    each time the counter wraps, so every frame is newer than the one before."""
-
-    def __init__(self, proto: Protocol) -> None:
-        self._encode = proto.encoder("DRIVE_COMMAND")
-        self._names = proto.layout("DRIVE_COMMAND").signal_names
-        self._sender = proto.sender("DRIVE_COMMAND")
-        self._sequence = 0
-        self._sent = 0
-
-    def __call__(self, command: int) -> can.Message:
-        if self._sent and self._sender.counter == 0:
-            self._sequence += 1
-        self._sent += 1
-        given = {"command": command, "argument": 0, "sequence": self._sequence & 0xFFFF}
-        return self._encode(*(given[n] for n in self._names))
 
 
 @dataclass
