@@ -14,7 +14,10 @@ and TRACE_READ carry a request number (sequence * 16 + E2E counter) that the dri
 if it is newer than the last it accepted, so a replayed frame never acts. The client resumes
 after the drive's last number (a STALE answer, or the info parameters drive_command_number and
 trace_read_number), takes a PARAM_RESPONSE only if it names the request (number and op), and
-resends a request whose answer was lost with a new number."""
+resends a request whose answer was lost with a new number. A command has no answer: after each
+the client reads drive_command_number and, if the drive did not take it, resumes after that and
+sends it once more. The client keeps the full numbers; their epoch (the bits above the wire's)
+is in the frame's CRC."""
 from __future__ import annotations
 
 import queue
@@ -29,6 +32,7 @@ import numpy as np
 from protocol.parameter_table import ParamSpec, load_trace_signals, table_id
 from .parameters import by_name, format_value, range_text
 from protocol.codec import E2EStatus, FrameRejected, Protocol, ProtocolError, Received, choices
+from protocol.e2e import REQUEST_NUMBER_BITS
 
 FrameListener = Callable[[can.Message, "Received | FrameRejected | None"], None]
 
@@ -109,7 +113,12 @@ class DriveClient:
         # (PARAM_REQUEST learns it from a STALE answer instead)
         self._next_number: dict[str, int | None] = {n: None for n in NUMBERED}
         self._next_number["PARAM_REQUEST"] = 0
-        self._number_modulus = {
+        # PARAM_RESPONSE.request: the low bits of the number of the request it answers
+        self._response_mask = (1 << self.proto.message("PARAM_RESPONSE")
+                               .get_signal_by_name("request").length) - 1
+        # the wire's part of each stream's number (sequence * 16 + counter); the client keeps
+        # the full number (modulo 2^REQUEST_NUMBER_BITS), whose epoch is in the frame's CRC
+        self._wire_span = {
             n: 1 << (self.proto.message(n).get_signal_by_name("sequence").length + 4)
             for n in NUMBERED}
         self._raw_only = {self.proto.message(n).frame_id
@@ -175,22 +184,32 @@ class DriveClient:
 
     def _send_numbered(self, name: str, signals: dict[str, object]) -> int:
         """Send a frame of a request stream with the next request number; returns the number.
-        The number's low 4 bits are the E2E counter, its high bits the `sequence` signal."""
+        The number's low 4 bits are the E2E counter, the next bits the `sequence` signal, and
+        the rest (the epoch) goes into the CRC (protocol/README.md, Request numbers)."""
         with self._enc_lock:
             number = self._next_number[name]
             if number is None:
                 raise DriveError(f"no request number for {name} yet (internal: resync first)")
-            number %= self._number_modulus[name]
-            self.proto.sender(name).counter = number & 0x0F
-            msg = self.proto.encode(name, {**signals, "sequence": number >> 4})
-            self._next_number[name] = number + 1
+            number %= 1 << REQUEST_NUMBER_BITS
+            sequence = self.proto.sender(name).request_number(number)
+            msg = self.proto.encode(name, {**signals, "sequence": sequence})
+            self._next_number[name] = (number + 1) % (1 << REQUEST_NUMBER_BITS)
         self._transmit(name, msg)
         return number
 
     def _resume_after(self, name: str, last: int) -> None:
         """The drive's last accepted number of a stream: continue right after it."""
         with self._enc_lock:
-            self._next_number[name] = (int(last) + 1) % self._number_modulus[name]
+            self._next_number[name] = (int(last) + 1) % (1 << REQUEST_NUMBER_BITS)
+
+    def _back_to_epoch_zero(self, name: str) -> None:
+        """No answer at all: a drive that was reset knows only epoch 0 and fails our frames'
+        CRC in silence. The next frame goes in epoch 0 (the same wire bits): a drive that was
+        reset adopts it, one further on answers it STALE with its number."""
+        with self._enc_lock:
+            number = self._next_number[name]
+            if number is not None:
+                self._next_number[name] = number % self._wire_span[name]
 
     def _sync_number(self, name: str, force: bool = False) -> None:
         """Read where the drive's numbering of a stream is (a replayed frame cannot move it)."""
@@ -243,7 +262,14 @@ class DriveClient:
         """DRIVE_COMMAND: DISARM, ARM, START or CLEAR_FAULT (numbered after the drive's last)."""
         with self._lock:
             self._sync_number("DRIVE_COMMAND")
-            self._send_numbered("DRIVE_COMMAND", {"command": name})
+            number = self._send_numbered("DRIVE_COMMAND", {"command": name})
+            # the drive answers no command, and one whose number is stale (another console
+            # sent more than 16 since we synced) it only counts: whether it took ours is its
+            # drive_command_number; if not, resume after that and send once more
+            last = int(self.read(by_name(LAST_NUMBER_PARAM["DRIVE_COMMAND"])))
+            if last != number:
+                self._resume_after("DRIVE_COMMAND", last)
+                self._send_numbered("DRIVE_COMMAND", {"command": name})
 
     def estop(self, reason: str = "HOST_SOFTWARE") -> None:
         self.send("EMERGENCY_STOP", {"reason": reason})
@@ -268,7 +294,7 @@ class DriveClient:
                         rx = self._params.get(timeout=left)
                     except queue.Empty:
                         break
-                    if (int(rx.signals["request"]) != number & 0xFFF
+                    if (int(rx.signals["request"]) != number & self._response_mask
                             or int(rx.signals["op"]) != PARAM_OPS[op]):
                         continue  # the answer to another request
                     if PARAM_STATUS.get(int(rx.signals["status"])) == "STALE":
@@ -282,6 +308,7 @@ class DriveClient:
                     resyncs += 1
                     continue
                 tries += 1
+                self._back_to_epoch_zero("PARAM_REQUEST")
         raise DriveNotAnswering(f"no PARAM_RESPONSE to {op} within {self.timeout:g} s "
                                 f"({self.retries + 1} tries): {CHECKS}")
 
@@ -360,9 +387,38 @@ class DriveClient:
         request number: each goes right after a numbered TRACE_READ PREPARE, which lets the
         drive take exactly one of them."""
         with self._lock:
-            if name != "TRACE_READ":
-                self._trace_exchange("TRACE_READ", {"op": "PREPARE", "start": 0, "count": 1})
-            return self._trace_exchange(name, signals)
+            exchange = self._trace_exchange if name == "TRACE_READ" else self._granted_exchange
+            try:
+                return exchange(name, signals)
+            except DriveNotAnswering:
+                # silence: a drive that was reset knows only epoch 0 and fails our frames' CRC;
+                # its trace_read_number (0 then) says where to go on
+                self._sync_number("TRACE_READ", force=True)
+                return exchange(name, signals)
+
+    def _granted_exchange(self, name: str, signals: dict[str, object]) -> dict[str, float]:
+        """PREPARE and the TRACE_CONFIG / TRACE_TRIGGER back to back: the drive's grant lasts
+        only until its next joint cycle. A STALE answer (the PREPARE's number was stale, or a
+        joint cycle fell between the two frames) sends both again."""
+        self._sync_number("TRACE_READ")
+        st: dict[str, float] = {}
+        for _ in range(STALE_RESYNCS + 1):
+            while not self._trace.empty():
+                self._trace.get_nowait()
+            self.send("TRACE_READ", {"op": "PREPARE", "start": 0, "count": 1})
+            self.send(name, signals)
+            st = self._next_trace_status()
+            if TRACE_RESULTS.get(int(st["result"])) == "STALE":
+                try:                            # the second frame's answer, STALE as well
+                    self._next_trace_status()
+                except DriveNotAnswering:
+                    pass                        # the PREPARE was lost: one answer only
+                self._sync_number("TRACE_READ", force=True)
+                continue
+            st = self._next_trace_status()      # the PREPARE's was OK: now the request's
+            if TRACE_RESULTS.get(int(st["result"])) != "STALE":
+                return st
+        return st
 
     def _trace_exchange(self, name: str, signals: dict[str, object]) -> dict[str, float]:
         self._sync_number("TRACE_READ")

@@ -53,6 +53,10 @@ class EncodeError(ProtocolError, ValueError):
     """Values that cannot be sent; the message names the signal and its allowed range."""
 
 
+# Widest `sequence` signal of a request stream (HDC_E2E_P02_MAX_SEQUENCE_BITS).
+MAX_SEQUENCE_BITS = 16
+
+
 @dataclass(frozen=True)
 class E2EConfig:
     """Profile-2 configuration of one message, from its E2E_* DBC attributes."""
@@ -122,6 +126,13 @@ def e2e_config(message: DbcMessage) -> E2EConfig:
     if sequence is not None and not 1 <= window <= 255:
         raise ProtocolError(f"{message.name} has a sequence signal, so it needs "
                             "E2E_MaxDeltaSequence in 1..255 (protocol/README.md, counter windows)")
+    if sequence is not None and bits > MAX_SEQUENCE_BITS:
+        raise ProtocolError(f"{message.name}: a sequence signal of {bits} bits; at most "
+                            f"{MAX_SEQUENCE_BITS} (the request number keeps epoch bits above it)")
+    if sequence is not None and window >= 1 << (bits + 3):
+        raise ProtocolError(f"{message.name}: E2E_MaxDeltaSequence {window} is not below half "
+                            f"the request number space (2^{bits + 4} / 2): an older frame could "
+                            "pass for a newer one")
     return E2EConfig(data_ids=data_ids, length=message.length, max_delta_counter=max_delta,
                      sequence_bits=bits, max_delta_sequence=window,
                      state_machine=tuple(optional(n) for n in SM_ATTRIBUTES))

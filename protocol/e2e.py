@@ -93,12 +93,36 @@ _REPEATED, _WRONG_SEQUENCE = E2EStatus.REPEATED, E2EStatus.WRONG_SEQUENCE
 _WRONG_CRC, _BAD_LENGTH = E2EStatus.WRONG_CRC, E2EStatus.BAD_LENGTH
 
 
+# The full request number both ends keep (firmware/protocol/e2e_p02.h): modulo 2^24, exact
+# in a float; its bits above the wire's (sequence * 16 + counter) are the epoch.
+REQUEST_NUMBER_BITS = 24
+
+
+def request_epoch_xor(config: E2EConfig, number: int) -> int:
+    """The data ID XOR of a full request number: the low byte of its epoch."""
+    return ((number % (1 << REQUEST_NUMBER_BITS)) >> (config.sequence_bits + 4)) & 0xFF
+
+
 @dataclass
 class E2ESender:
     """Sender state of one message: the counter the next frame carries."""
 
     config: E2EConfig
     counter: int = 0
+    # request streams: the low byte of the next frame's epoch (its request number's bits
+    # above the wire's), XORed into the data ID; 0 is the plain profile-2 CRC
+    id_xor: int = 0
+
+    def request_number(self, number: int) -> int:
+        """Set up the next frame for the full request number `number`: its counter and epoch;
+        returns the frame's `sequence` signal."""
+        bits = self.config.sequence_bits
+        if bits == 0:
+            raise EncodeError("this message carries no request number")
+        number %= 1 << REQUEST_NUMBER_BITS
+        self.counter = number & 0x0F
+        self.id_xor = request_epoch_xor(self.config, number)
+        return (number >> 4) & ((1 << bits) - 1)
 
     def protect(self, payload: bytes) -> bytes:
         """Write the counter into byte 1 and the profile-2 CRC into byte 0."""
@@ -107,7 +131,7 @@ class E2ESender:
                               f"{self.config.length}")
         frame = bytearray(payload)
         frame[1] = (frame[1] & 0xF0) | self.counter
-        frame[0] = profile2_crc(frame[1:], self.config.data_ids[self.counter])
+        frame[0] = profile2_crc(frame[1:], self.config.data_ids[self.counter] ^ self.id_xor)
         self.counter = (self.counter + 1) % COUNTER_RANGE
         return bytes(frame)
 
@@ -157,27 +181,39 @@ class E2EReceiver:
         return self._record(_WRONG_SEQUENCE)
 
     def check_request(self, payload: bytes, sequence: int) -> E2EStatus:
-        """A frame of a request stream (hdc_e2e_p02_check_request): the CRC, then its request
-        number sequence * 16 + counter must be newer than the last accepted one by 1 ..
-        max_delta_sequence; an earlier or far frame is WRONG_SEQUENCE and never re-anchors."""
-        bits = self.config.sequence_bits
+        """A frame of a request stream (hdc_e2e_p02_check_request): its wire number
+        sequence * 16 + counter names the full number n = last + d (d the step modulo the
+        wire's span), whose epoch is in the CRC; n must be newer than the last accepted one by
+        1 .. max_delta_sequence. An earlier or far frame, or one whose CRC holds only for the
+        previous wrap's epoch or epoch 0, is WRONG_SEQUENCE and never re-anchors."""
+        config = self.config
+        bits = config.sequence_bits
         if bits == 0 or not 0 <= sequence < 1 << bits:
             return self._record(E2EStatus.BAD_ARGUMENT)
-        if len(payload) != self.config.length:
+        if len(payload) != config.length:
             return self._record(E2EStatus.BAD_LENGTH)
         counter = payload[1] & 0x0F
-        if not check_profile2_crc(payload, self.config.data_ids[counter]):
-            return self._record(E2EStatus.WRONG_CRC)
-        number = sequence << 4 | counter
+        data_id = config.data_ids[counter]
+        wire = sequence << 4 | counter
+        mask = (1 << REQUEST_NUMBER_BITS) - 1
         if not self.synced:
-            self.synced, self.last_request, self.last_counter = True, number, counter
+            if not check_profile2_crc(payload, data_id):
+                return self._record(E2EStatus.WRONG_CRC)
+            self.synced, self.last_request, self.last_counter = True, wire, counter
             return self._record(E2EStatus.INITIAL)
-        delta = (number - self.last_request) % (1 << (bits + 4))
+        span = 1 << (bits + 4)
+        delta = (wire - self.last_request) % span
+        ahead = (self.last_request + delta) & mask
+        if not check_profile2_crc(payload, data_id ^ request_epoch_xor(config, ahead)):
+            behind = (ahead - span) & mask
+            stale = (check_profile2_crc(payload, data_id ^ request_epoch_xor(config, behind))
+                     or check_profile2_crc(payload, data_id))
+            return self._record(E2EStatus.WRONG_SEQUENCE if stale else E2EStatus.WRONG_CRC)
         if delta == 0:
             return self._record(E2EStatus.REPEATED)
-        if delta > self.config.max_delta_sequence:
+        if delta > config.max_delta_sequence:
             return self._record(E2EStatus.WRONG_SEQUENCE)
-        self.last_request, self.last_counter = number, counter
+        self.last_request, self.last_counter = ahead, counter
         if delta == 1:
             return self._record(E2EStatus.OK)
         self.lost_count += delta - 1

@@ -293,7 +293,7 @@ def _encoder_source(message: DbcMessage, signals: tuple[Signal, ...],
         # is_remote_frame, is_error_frame, channel, dlc, data) costs half the keyword call;
         # test_fast_codec checks every field of the frames.
         f"    return _Message(0.0, {message.frame_id}, False, False, False, None, "
-        f"{message.length}, _LAST_STEP[crc ^ sender.config.data_ids[counter]] + body)",
+        f"{message.length}, _LAST_STEP[crc ^ sender.config.data_ids[counter] ^ sender.id_xor] + body)",
     ]
     return "\n".join(lines) + "\n\n"
 

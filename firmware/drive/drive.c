@@ -14,6 +14,10 @@ static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata
 static uint32_t sat_inc32(uint32_t v) { return v == 0xFFFFFFFFUL ? v : v + 1U; }
 static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v + 1U); }
 static uint32_t sat_add32(uint32_t a, uint32_t b) { return a > 0xFFFFFFFFUL - b ? 0xFFFFFFFFUL : a + b; }
+static uint16_t sat_add16(uint16_t a, uint32_t b)
+{
+    return b > 0xFFFFUL - (uint32_t)a ? (uint16_t)0xFFFFU : (uint16_t)((uint32_t)a + b);
+}
 static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
 
 /* n task periods in joint cycles, within the table's range of that limit: a ratio the core
@@ -96,6 +100,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->sync_missing_run = 0U;
     drive->start_requested = false;
     drive->start_age = 0U;
+    drive->command_refusal = HDC_REFUSAL_NONE;
     drive->e2e_errors = 0U;
     drive->value_rejects = 0U;
     drive->deadline_misses = 0U;
@@ -341,6 +346,32 @@ static bool streams_fresh(const hdc_drive *drive)
            && drive->sm[HDC_RX_FORCE].state == HDC_E2E_SM_VALID;
 }
 
+/* The SYNC stream is trusted: VALID, or never heard (the drive is its own cycle master and
+ * opens the cycles itself). */
+static bool sync_valid(const hdc_drive *drive)
+{
+    return drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_VALID
+           || drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_NODATA;
+}
+
+/* What starting needs of the E2E state machines: the set-point it runs on trusted (VALID),
+ * and the cycle master's SYNC (follower mode). */
+static bool start_streams_valid(const hdc_drive *drive)
+{
+    return drive->sm[HDC_RX_SETPOINT].state == HDC_E2E_SM_VALID && sync_valid(drive);
+}
+
+/* A START is refused at once when a stream it needs is known bad (its state machine INVALID);
+ * a set-point stream not yet VALID (none yet, or too few good frames) is waited for, within
+ * start_timeout. */
+static hdc_drive_refusal start_refusal(const hdc_drive *drive)
+{
+    if (drive->sm[HDC_RX_SETPOINT].state == HDC_E2E_SM_INVALID) {
+        return HDC_REFUSAL_SETPOINT;
+    }
+    return sync_valid(drive) ? HDC_REFUSAL_NONE : HDC_REFUSAL_SYNC;
+}
+
 static void run_controller(hdc_drive *drive, bool joints_ok, hdc_command *cmd)
 {
     if (drive->force_age > drive->limits.force_max_age) {
@@ -409,9 +440,15 @@ static void run_cycle(hdc_drive *drive)
     drive->setpoint_age = drive->setpoint_fresh ? (uint16_t)0U : sat_inc16(drive->setpoint_age);
     drive->meas_missing_run = joints_ok ? (uint16_t)0U : sat_inc16(drive->meas_missing_run);
 
-    if (drive->state == HDC_DRIVE_ARMED && drive->start_requested && task_cycle && joints_ok
-        && drive->force_age == 0U && drive->setpoint_valid
-        && drive->setpoint_age <= drive->limits.setpoint_max_age) {
+    if (drive->state == HDC_DRIVE_ARMED && drive->start_requested
+        && drive->start_age >= drive->limits.start_timeout) {
+        /* expired first: lost SYNC periods (on_sync) count, so no start condition met after
+         * a gap can act on a START older than start_timeout */
+        enter_fault(drive, (uint16_t)HDC_FAULT_START_EXPIRED);
+    } else if (drive->state == HDC_DRIVE_ARMED && drive->start_requested && task_cycle
+               && joints_ok && drive->force_age == 0U && drive->setpoint_valid
+               && drive->setpoint_age <= drive->limits.setpoint_max_age
+               && start_streams_valid(drive)) {
         /* the controller starts on a task cycle from this cycle's measurement, with a
          * set-point no older than the running supervision accepts (a host need not send it
          * in the very cycle before the task tick) */
@@ -436,39 +473,66 @@ static void run_cycle(hdc_drive *drive)
         send_status(drive);
     }
     sample_trace(drive, &cmd);
+    /* a PREPARE's grant is for the TRACE_CONFIG or TRACE_TRIGGER right after it, within this
+     * joint cycle: one whose frame was lost must not be left for a replay to use later */
+    drive->trace_granted = false;
     drive->last_cmd = cmd;
     drive->joint_fresh = 0U;
     drive->force_fresh = false;
     drive->setpoint_fresh = false;
 }
 
+static void disarm(hdc_drive *drive)
+{
+    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {
+        drive->state = HDC_DRIVE_IDLE;
+        drive->start_requested = false;
+    }
+}
+
 static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_drive_command_t msg;
+    hdc_e2e_status_t st;
     if (hdc_can_drive_command_unpack(&msg, frame->data, frame->dlc) != 0) {
         reject_value(drive);
         return;
     }
-    if (!hdc_e2e_status_usable(check_request(drive, HDC_RX_DRIVE_COMMAND, frame, msg.sequence))) {
-        return; /* not newer than the last command: a replay never acts */
+    st = check_request(drive, HDC_RX_DRIVE_COMMAND, frame, msg.sequence);
+    if (!hdc_e2e_status_usable(st)) {
+        /* not newer than the last command: a replay never acts -- but DISARM, which is fail
+         * safe like EMERGENCY_STOP: a good CRC is enough. A console whose numbering fell behind
+         * (another one sent more than 16 commands) must still be able to take the arm out of
+         * control; replayed, it can only do what the operator's stop does. The reference does
+         * not move (a stale DISARM cannot walk the numbering back). */
+        if (msg.command == HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE && refused_as_stale(st)) {
+            disarm(drive);
+        }
+        return;
     }
+    drive->command_refusal = HDC_REFUSAL_NONE;
     switch (msg.command) {
     case HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE:
-        if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {
-            drive->state = HDC_DRIVE_IDLE;
-            drive->start_requested = false;
-        }
+        disarm(drive);
         break;
     case HDC_CAN_DRIVE_COMMAND_COMMAND_ARM_CHOICE:
-        /* arming needs a valid, fresh measurement stream */
-        if (drive->state == HDC_DRIVE_IDLE && streams_fresh(drive)) {
+        /* arming needs valid, fresh measurement streams and a trusted cycle master */
+        drive->command_refusal = drive->state != HDC_DRIVE_IDLE ? HDC_REFUSAL_STATE
+                                 : !streams_fresh(drive)        ? HDC_REFUSAL_MEASUREMENTS
+                                 : !sync_valid(drive)           ? HDC_REFUSAL_SYNC
+                                                                : HDC_REFUSAL_NONE;
+        if (drive->command_refusal == HDC_REFUSAL_NONE) {
             drive->state = HDC_DRIVE_ARMED;
         } else {
             reject_value(drive);
         }
         break;
     case HDC_CAN_DRIVE_COMMAND_COMMAND_START_CHOICE:
-        if (drive->state == HDC_DRIVE_ARMED) {
+        /* the set-point stream (and SYNC) must be trusted by their state machines; run_cycle
+         * checks them again when it starts */
+        drive->command_refusal = drive->state != HDC_DRIVE_ARMED ? HDC_REFUSAL_STATE
+                                                                 : start_refusal(drive);
+        if (drive->command_refusal == HDC_REFUSAL_NONE) {
             drive->start_requested = true;
             drive->start_age = 0U; /* a new request waits its own start_timeout */
         } else {
@@ -482,6 +546,7 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
         }
         break;
     default:
+        drive->command_refusal = HDC_REFUSAL_COMMAND;
         reject_value(drive);
         break;
     }
@@ -528,10 +593,17 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
         if (gap > 1U) {
             drive->deadline_misses = sat_add32(drive->deadline_misses, gap - 1U);
             bridge_lost_syncs(drive, gap - 1U);
-            /* lost periods passed for a waiting START too */
-            drive->start_age = (uint16_t)(gap - 1U > 0xFFFFU - (uint32_t)drive->start_age
-                                              ? 0xFFFFU
-                                              : (uint32_t)drive->start_age + gap - 1U);
+            /* lost periods passed for a waiting START and for the last force measurement
+             * and set-point too: a value from before the gap is that much older. One heard
+             * since the last SYNC may have come in the first lost period: it counts as
+             * that old (run_cycle adds this cycle), never as this cycle's. */
+            drive->start_age = sat_add16(drive->start_age, gap - 1U);
+            drive->force_age = drive->force_fresh ? sat_add16(0U, gap - 2U)
+                                                  : sat_add16(drive->force_age, gap - 1U);
+            drive->setpoint_age = drive->setpoint_fresh ? sat_add16(0U, gap - 2U)
+                                                        : sat_add16(drive->setpoint_age, gap - 1U);
+            drive->force_fresh = false;
+            drive->setpoint_fresh = false;
         }
     }
     drive->cycle = msg.cycle;
@@ -636,7 +708,7 @@ static void queue_param_response(hdc_drive *drive, uint8_t status, float value)
     uint8_t data[HDC_CAN_PARAM_RESPONSE_LENGTH];
     (void)hdc_can_param_response_init(&msg);
     msg.status = status;
-    msg.request = (uint16_t)(drive->param_request & 0x0FFFU);
+    msg.request = (uint16_t)(drive->param_request & 0x3FFFU); /* 14 bits, as the request's */
     msg.op = drive->param_op;
     msg.value = value;
     protect_and_queue(drive, HDC_CAN_ID_PARAM_RESPONSE, &drive->tx_param, data,
@@ -714,6 +786,9 @@ static bool read_info(const hdc_drive *drive, uint16_t id, float *value)
         return true;
     case HDC_PARAM_TRACE_READ_NUMBER:
         *value = (float)drive->rx[HDC_RX_TRACE_READ].last_request;
+        return true;
+    case HDC_PARAM_COMMAND_REFUSAL:
+        *value = (float)drive->command_refusal;
         return true;
     default:
         return read_e2e_info(id, value);
@@ -805,7 +880,7 @@ static void on_param_request(hdc_drive *drive, const hdc_can_frame *frame)
     if (!hdc_e2e_status_usable(st)) {
         if (refused_as_stale(st)) {
             /* not executed; the answer names the stale request and carries the last number
-             * accepted (exact in a float: 12 bits) */
+             * accepted, the full number (24 bits: exact in a float) */
             drive->param_request = request_number(frame, msg.sequence);
             drive->param_op = msg.op;
             queue_param_response(drive, (uint8_t)HDC_CAN_PARAM_RESPONSE_STATUS_STALE_CHOICE,

@@ -69,6 +69,16 @@ typedef enum {
     HDC_RX_COUNT = 11
 } hdc_drive_rx_stream;
 
+/* Why the last DRIVE_COMMAND taken by number was refused (info parameter command_refusal). */
+typedef enum {
+    HDC_REFUSAL_NONE = 0,
+    HDC_REFUSAL_STATE = 1,        /* ARM needs IDLE, START needs ARMED */
+    HDC_REFUSAL_MEASUREMENTS = 2, /* ARM: joint or force streams not fresh and VALID */
+    HDC_REFUSAL_SETPOINT = 3,     /* START: the TASK_SETPOINT state machine is not VALID */
+    HDC_REFUSAL_SYNC = 4,         /* ARM, START: the SYNC state machine is not VALID */
+    HDC_REFUSAL_COMMAND = 5       /* not a command */
+} hdc_drive_refusal;
+
 /* TX queue: a cycle queues at most TORQUE_CMD, DRIVE_STATUS and TRACE_STATUS; a trace read
  * up to HDC_TRACE_READ_MAX TRACE_DATA and a TRACE_STATUS; the port drains it after each. */
 enum {
@@ -118,6 +128,7 @@ typedef struct {
     uint16_t sync_missing_run; /* consecutive port timeouts without SYNC */
     bool start_requested;
     uint16_t start_age;        /* joint cycles since the START waiting in start_requested */
+    hdc_drive_refusal command_refusal; /* of the last DRIVE_COMMAND taken by number */
 
     /* counters for DRIVE_STATUS and diagnostics (saturating) */
     uint32_t e2e_errors;

@@ -15,11 +15,25 @@ static uint32_t saturating_add(uint32_t a, uint32_t b)
 
 static bool config_valid(const hdc_e2e_p02_config_t *config)
 {
+    /* a request window must stay below half the wire's number space (2^(bits + 4)): else an
+     * older frame and a newer one could carry the same wire number */
     return config != NULL && config->length >= (uint8_t)HDC_E2E_P02_MIN_LENGTH &&
            config->length <= (uint8_t)HDC_E2E_P02_MAX_LENGTH && config->max_delta_counter >= 1u &&
            config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT &&
            config->sequence_bits <= (uint8_t)HDC_E2E_P02_MAX_SEQUENCE_BITS &&
-           (config->sequence_bits == 0u || config->max_delta_sequence >= 1u);
+           (config->sequence_bits == 0u ||
+            (config->max_delta_sequence >= 1u &&
+             (uint32_t)config->max_delta_sequence < (1ul << (config->sequence_bits + 3u))));
+}
+
+/* The profile-2 CRC with a data ID XOR: 0 is the standard CRC; a request stream's epoch
+ * (the low byte) otherwise. length and config are checked by the callers. */
+static uint8_t crc_with(const hdc_e2e_p02_config_t *config, const uint8_t *frame, size_t length,
+                        uint8_t id_xor)
+{
+    const uint8_t data_id = (uint8_t)(config->data_id_list[frame[1] & COUNTER_MASK] ^ id_xor);
+    const uint8_t c = hdc_e2e_crc8h2f(&frame[1], length - 1u, 0u, true);
+    return hdc_e2e_crc8h2f(&data_id, 1u, c, false);
 }
 
 uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
@@ -46,19 +60,15 @@ uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
 hdc_e2e_status_t hdc_e2e_p02_compute_crc(const hdc_e2e_p02_config_t *config,
                                          const uint8_t *frame, size_t length, uint8_t *crc)
 {
-    uint8_t data_id;
-    uint8_t c;
     if (!config_valid(config) || frame == NULL || crc == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
     if (length != config->length) {
         return HDC_E2E_BAD_LENGTH;
     }
-    /* The index is masked to 0..15, so it is always inside data_id_list. */
-    data_id = config->data_id_list[frame[1] & COUNTER_MASK];
-    /* Profile 2 order: the data bytes after the CRC first, the data ID last. */
-    c = hdc_e2e_crc8h2f(&frame[1], length - 1u, 0u, true);
-    *crc = hdc_e2e_crc8h2f(&data_id, 1u, c, false);
+    /* Profile 2 order: the data bytes after the CRC first, the data ID last (the index is
+     * masked to 0..15, so it is always inside data_id_list). */
+    *crc = crc_with(config, frame, length, 0u);
     return HDC_E2E_OK;
 }
 
@@ -186,19 +196,44 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
     return record(state, sequence_status(config, state, (uint8_t)(frame[1] & COUNTER_MASK)));
 }
 
-static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
-                                       hdc_e2e_p02_rx_state_t *state, uint32_t number)
+enum { NUMBER_MASK = (1l << HDC_E2E_P02_REQUEST_NUMBER_BITS) - 1l };
+
+/* The data ID XOR of a full request number: the low byte of its epoch. */
+static uint8_t epoch_xor(const hdc_e2e_p02_config_t *config, uint32_t number)
 {
-    /* bits + 4 <= 32: the mask of the request number's modulus */
-    const uint32_t mask = config->sequence_bits + 4u >= 32u
-                              ? 0xFFFFFFFFu
-                              : (uint32_t)((1ul << (config->sequence_bits + 4u)) - 1ul);
-    const uint32_t delta = (number - state->last_request) & mask;
+    return (uint8_t)(((number & (uint32_t)NUMBER_MASK) >> (config->sequence_bits + 4u)) & 0xFFu);
+}
+
+static void take_request(hdc_e2e_p02_rx_state_t *state, uint32_t number)
+{
+    state->last_request = number & (uint32_t)NUMBER_MASK;
+    state->last_counter = (uint8_t)(number & COUNTER_MASK);
+}
+
+static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
+                                       hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                       size_t length, uint32_t wire)
+{
+    /* sequence_bits <= 16 (config_valid): the wire's part has at most 20 bits */
+    const uint32_t span = 1ul << (config->sequence_bits + 4u);
+    const uint32_t delta = (wire - state->last_request) & (span - 1u);
+    const uint32_t ahead = (state->last_request + delta) & (uint32_t)NUMBER_MASK;
+    const uint32_t behind = (ahead - span) & (uint32_t)NUMBER_MASK;
     if (!state->synced) {
+        if (crc_with(config, frame, length, 0u) != frame[0]) {
+            return HDC_E2E_WRONG_CRC;
+        }
         state->synced = true;
-        state->last_request = number;
-        state->last_counter = (uint8_t)(number & COUNTER_MASK);
+        take_request(state, wire);
         return HDC_E2E_INITIAL;
+    }
+    if (crc_with(config, frame, length, epoch_xor(config, ahead)) != frame[0]) {
+        /* not of the epoch it would be new in: a frame from an earlier wrap, or from a host
+         * at epoch 0 that has not learnt the drive's number, is good but stale */
+        return crc_with(config, frame, length, epoch_xor(config, behind)) == frame[0] ||
+                       crc_with(config, frame, length, 0u) == frame[0]
+                   ? HDC_E2E_WRONG_SEQUENCE
+                   : HDC_E2E_WRONG_CRC;
     }
     if (delta == 0u) {
         return HDC_E2E_REPEATED;
@@ -206,8 +241,7 @@ static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
     if (delta > config->max_delta_sequence) {
         return HDC_E2E_WRONG_SEQUENCE; /* older, or too far ahead: the reference stays */
     }
-    state->last_request = number;
-    state->last_counter = (uint8_t)(number & COUNTER_MASK);
+    take_request(state, ahead);
     if (delta == 1u) {
         return HDC_E2E_OK;
     }
@@ -219,8 +253,6 @@ hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
                                            hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                            size_t length, uint32_t sequence)
 {
-    uint8_t crc = 0u;
-    hdc_e2e_status_t status;
     if (state == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
@@ -228,14 +260,10 @@ hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
         (sequence >> config->sequence_bits) != 0u) {
         return record(state, HDC_E2E_BAD_ARGUMENT);
     }
-    status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
-    if (status != HDC_E2E_OK) {
-        return record(state, status);
+    if (length != config->length) {
+        return record(state, HDC_E2E_BAD_LENGTH);
     }
-    if (crc != frame[0]) {
-        return record(state, HDC_E2E_WRONG_CRC);
-    }
-    return record(state, request_status(config, state,
+    return record(state, request_status(config, state, frame, length,
                                         (sequence << 4) | (uint32_t)(frame[1] & COUNTER_MASK)));
 }
 

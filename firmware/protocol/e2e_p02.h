@@ -23,9 +23,12 @@ enum {
     HDC_E2E_P02_MAX_LENGTH = 8,
     /* Largest counter step that can still be told from a repetition. */
     HDC_E2E_P02_MAX_DELTA_LIMIT = 15,
-    /* Widest payload sequence of a request stream (the request number is sequence * 16 +
-     * counter and must fit 32 bits). */
-    HDC_E2E_P02_MAX_SEQUENCE_BITS = 28,
+    /* Widest payload sequence of a request stream: the wire's part of the request number
+     * (sequence * 16 + counter) must be shorter than the full number. */
+    HDC_E2E_P02_MAX_SEQUENCE_BITS = 16,
+    /* The full request number both ends keep, counted modulo 2^24 (exact in a float, so the
+     * parameter service can report it); its bits above the wire's are the epoch. */
+    HDC_E2E_P02_REQUEST_NUMBER_BITS = 24,
     /* Longest status window of the state machine. */
     HDC_E2E_SM_MAX_WINDOW = 16
 };
@@ -69,9 +72,9 @@ typedef struct hdc_e2e_p02_config {
     uint8_t length;            /* protected frame length in bytes (= DLC), 2..8 */
     uint8_t max_delta_counter; /* largest accepted counter step, 1..15 (1: no loss tolerated) */
     uint8_t sequence_bits;     /* request streams: width of the payload's `sequence` signal,
-                                  1..28; 0: a plain stream */
+                                  1..16; 0: a plain stream */
     uint8_t max_delta_sequence; /* request streams: largest accepted step of the request
-                                   number, 1..255 */
+                                   number, 1..255 and below half the wire's number space */
     hdc_e2e_sm_config_t sm;    /* cyclic streams: the state machine */
 } hdc_e2e_p02_config_t;
 
@@ -84,7 +87,8 @@ typedef struct hdc_e2e_p02_tx_state {
  * long-running drive never reports a small error count after many errors. */
 typedef struct hdc_e2e_p02_rx_state {
     uint8_t last_counter;          /* counter of the last frame that set the reference */
-    uint32_t last_request;         /* request streams: number of the last accepted frame */
+    uint32_t last_request;         /* request streams: full number (epoch and wire bits,
+                                      modulo 2^24) of the last accepted frame */
     bool synced;                   /* false until the first frame with a good CRC */
     hdc_e2e_status_t last_status;  /* result of the most recent check */
     uint32_t error_count;          /* frames rejected: WRONG_CRC, REPEATED, WRONG_SEQUENCE,
@@ -127,14 +131,20 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
                                    hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                    size_t length);
 
-/* Checks one frame of a request stream (config->sequence_bits > 0): length and CRC as
- * hdc_e2e_p02_check, then freshness on the request number n = sequence * 16 + counter
- * (sequence: the frame's `sequence` signal, unpacked by the caller), modulo
- * 2^(sequence_bits + 4). The first frame since init is adopted (INITIAL); n = last + 1 is OK,
- * last + 2 .. last + max_delta_sequence OK_SOME_LOST; n = last is REPEATED; anything else --
- * every earlier frame, and frames too far ahead -- is WRONG_SEQUENCE and, unlike the cyclic
- * check, does NOT move the reference: a frame that is not newer never re-anchors the stream,
- * so a replayed recording cannot walk it back. Only usable statuses update last_request. */
+/* Checks one frame of a request stream (config->sequence_bits > 0). On the wire is w =
+ * sequence * 16 + counter (sequence: the frame's `sequence` signal, unpacked by the caller),
+ * the low W = sequence_bits + 4 bits of the full request number n that both ends keep (modulo
+ * 2^HDC_E2E_P02_REQUEST_NUMBER_BITS). The part of n above W, the epoch, is not sent: it is in
+ * the CRC, the low byte of the epoch XORed into the data ID (epoch 0: the plain profile-2 CRC),
+ * as AUTOSAR SecOC treats a truncated freshness value. The first frame since init is adopted
+ * (INITIAL, epoch 0). Then w names the number n = last + d, d = (w - last) mod 2^W, checked with
+ * n's epoch: d = 1 is OK, 2 .. max_delta_sequence OK_SOME_LOST, 0 REPEATED, anything else --
+ * every earlier frame of the epoch, and frames too far ahead -- WRONG_SEQUENCE. A frame whose CRC
+ * fails with n's epoch but holds with the epoch of n - 2^W (a frame from the previous wrap) or
+ * with epoch 0 (a host that does not know the drive's epoch yet) is WRONG_SEQUENCE too: good,
+ * not new, answered with the drive's number. Otherwise WRONG_CRC. Unlike the cyclic check,
+ * nothing but a usable status moves the reference (last_request), so a replayed recording
+ * cannot walk it back. */
 hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
                                            hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                            size_t length, uint32_t sequence);

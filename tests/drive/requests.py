@@ -20,7 +20,9 @@ def request(h: Any, name: str, **given: Any) -> list[Any]:
         if key in _high and counter == 0:
             _high[key] += 1                       # the counter wrapped: the next sixteen
         _high.setdefault(key, 0)
-        sigs["sequence"] = _high[key]
+        # the full number (sequence * 16 + counter, and above the wire's bits the epoch,
+        # which goes into the CRC)
+        sigs["sequence"] = h.host.sender(name).request_number(_high[key] << 4 | counter)
     return h.send(name, **sigs)
 
 

@@ -33,8 +33,7 @@ class Numbered:
         if "sequence" in names:
             n = self.next.get(name, 1)
             self.next[name] = n + 1
-            self.h.host.sender(name).counter = n & 0x0F
-            signals["sequence"] = n >> 4
+            signals["sequence"] = self.h.host.sender(name).request_number(n)  # and epoch
         msg = self.h.host.encode(name, signals)
         self.recorded.append(msg)
         return self.h.send_raw(msg)

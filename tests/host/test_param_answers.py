@@ -42,7 +42,8 @@ class LateDrive:
                  "op": int(request.signals["op"]),
                  # the request number: sequence * 16 + counter
                  "request": (int(request.signals.get("sequence", 0)) << 4 | request.counter)
-                 & 0xFFF}
+                 & ((1 << self.proto.message("PARAM_RESPONSE")
+                       .get_signal_by_name("request").length) - 1)}
         return self.proto.encode("PARAM_RESPONSE", {n: given[n] for n in layout})
 
     def __call__(self, msg: can.Message) -> list[can.Message]:

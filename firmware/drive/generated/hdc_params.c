@@ -58,15 +58,16 @@ static const hdc_param_info TABLE[HDC_PARAM_COUNT] = {
     {240u, HDC_PARAM_TYPE_U16, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 65535.0f, 0.0f} /* param_table_id */,
     {241u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 4.2949673e+09f, 0.0f} /* store_sequence */,
     {242u, HDC_PARAM_TYPE_ENUM, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 6.0f, 0.0f} /* store_state */,
-    {243u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 1048575.0f, 0.0f} /* drive_command_number */,
-    {244u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 1048575.0f, 0.0f} /* trace_read_number */,
+    {243u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 16777215.0f, 0.0f} /* drive_command_number */,
+    {244u, HDC_PARAM_TYPE_F32, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 16777215.0f, 0.0f} /* trace_read_number */,
     {245u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_request_window */,
     {246u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_window */,
     {247u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_min_ok_init */,
     {248u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_joint_max_error_valid */,
     {249u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_window */,
     {250u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_min_ok_init */,
-    {251u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_max_error_valid */
+    {251u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 255.0f, 0.0f} /* e2e_task_max_error_valid */,
+    {252u, HDC_PARAM_TYPE_U8, HDC_PARAM_FLAG_LIVE | HDC_PARAM_FLAG_READ_ONLY, 0.0f, 5.0f, 0.0f} /* command_refusal */
 };
 
 const hdc_param_info *hdc_param_info_at(unsigned index)

@@ -93,10 +93,11 @@ typedef enum {
     HDC_PARAM_E2E_JOINT_MAX_ERROR_VALID = 248,
     HDC_PARAM_E2E_TASK_WINDOW = 249,
     HDC_PARAM_E2E_TASK_MIN_OK_INIT = 250,
-    HDC_PARAM_E2E_TASK_MAX_ERROR_VALID = 251
+    HDC_PARAM_E2E_TASK_MAX_ERROR_VALID = 251,
+    HDC_PARAM_COMMAND_REFUSAL = 252
 } hdc_param_id;
 
-enum { HDC_PARAM_COUNT = 62, HDC_PARAM_TABLE_ID = 0x5D56 };
+enum { HDC_PARAM_COUNT = 63, HDC_PARAM_TABLE_ID = 0xA409 };
 
 /* Descriptor by position (0 .. HDC_PARAM_COUNT-1, sorted by id) or by id; NULL if none. */
 const hdc_param_info *hdc_param_info_at(unsigned index);

@@ -58,6 +58,14 @@ static inline uint8_t pack_left_shift_u32(
     return (uint8_t)((uint8_t)(value << shift) & mask);
 }
 
+static inline uint8_t pack_right_shift_u8(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint8_t)((uint8_t)(value >> shift) & mask);
+}
+
 static inline uint8_t pack_right_shift_u16(
     uint16_t value,
     uint8_t shift,
@@ -72,6 +80,14 @@ static inline uint8_t pack_right_shift_u32(
     uint8_t mask)
 {
     return (uint8_t)((uint8_t)(value >> shift) & mask);
+}
+
+static inline uint8_t unpack_left_shift_u8(
+    uint8_t value,
+    uint8_t shift,
+    uint8_t mask)
+{
+    return (uint8_t)((uint8_t)(value & mask) << shift);
 }
 
 static inline uint16_t unpack_left_shift_u16(
@@ -1513,8 +1529,8 @@ int hdc_can_param_response_pack(
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[1] |= pack_left_shift_u8(src_p->status, 4u, 0xf0u);
     dst_p[2] |= pack_left_shift_u16(src_p->request, 0u, 0xffu);
-    dst_p[3] |= pack_right_shift_u16(src_p->request, 8u, 0x0fu);
-    dst_p[3] |= pack_left_shift_u8(src_p->op, 4u, 0xf0u);
+    dst_p[3] |= pack_right_shift_u16(src_p->request, 8u, 0x3fu);
+    dst_p[3] |= pack_left_shift_u8(src_p->op, 6u, 0xc0u);
     memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
@@ -1539,8 +1555,8 @@ int hdc_can_param_response_unpack(
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
     dst_p->status = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
     dst_p->request = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
-    dst_p->request |= unpack_left_shift_u16(src_p[3], 8u, 0x0fu);
-    dst_p->op = unpack_right_shift_u8(src_p[3], 4u, 0xf0u);
+    dst_p->request |= unpack_left_shift_u16(src_p[3], 8u, 0x3fu);
+    dst_p->op = unpack_right_shift_u8(src_p[3], 6u, 0xc0u);
     value = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
@@ -1633,12 +1649,12 @@ float hdc_can_param_response_request_decode(uint16_t value)
 
 bool hdc_can_param_response_request_is_in_range(uint16_t value)
 {
-    return (value <= 4095u);
+    return (value <= 16383u);
 }
 
 bool hdc_can_param_response_request_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 4095.0f));
+    return ((value >= 0.0f) && (value <= 16383.0f));
 }
 
 uint8_t hdc_can_param_response_op_encode(float value)
@@ -2034,9 +2050,11 @@ int hdc_can_param_request_pack(
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
-    dst_p[1] |= pack_left_shift_u8(src_p->op, 4u, 0xf0u);
-    dst_p[2] |= pack_left_shift_u8(src_p->param_id, 0u, 0xffu);
-    dst_p[3] |= pack_left_shift_u8(src_p->sequence, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->op, 4u, 0x30u);
+    dst_p[1] |= pack_left_shift_u8(src_p->param_id, 6u, 0xc0u);
+    dst_p[2] |= pack_right_shift_u8(src_p->param_id, 2u, 0x3fu);
+    dst_p[2] |= pack_left_shift_u16(src_p->sequence, 6u, 0xc0u);
+    dst_p[3] |= pack_right_shift_u16(src_p->sequence, 2u, 0xffu);
     memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
@@ -2059,9 +2077,11 @@ int hdc_can_param_request_unpack(
 
     dst_p->crc = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
     dst_p->counter = unpack_right_shift_u8(src_p[1], 0u, 0x0fu);
-    dst_p->op = unpack_right_shift_u8(src_p[1], 4u, 0xf0u);
-    dst_p->param_id = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
-    dst_p->sequence = unpack_right_shift_u8(src_p[3], 0u, 0xffu);
+    dst_p->op = unpack_right_shift_u8(src_p[1], 4u, 0x30u);
+    dst_p->param_id = unpack_right_shift_u8(src_p[1], 6u, 0xc0u);
+    dst_p->param_id |= unpack_left_shift_u8(src_p[2], 2u, 0x3fu);
+    dst_p->sequence = unpack_right_shift_u16(src_p[2], 6u, 0xc0u);
+    dst_p->sequence |= unpack_left_shift_u16(src_p[3], 2u, 0xffu);
     value = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
@@ -2164,26 +2184,24 @@ bool hdc_can_param_request_param_id_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 255.0f));
 }
 
-uint8_t hdc_can_param_request_sequence_encode(float value)
+uint16_t hdc_can_param_request_sequence_encode(float value)
 {
-    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
 }
 
-float hdc_can_param_request_sequence_decode(uint8_t value)
+float hdc_can_param_request_sequence_decode(uint16_t value)
 {
     return ((float)value);
 }
 
-bool hdc_can_param_request_sequence_is_in_range(uint8_t value)
+bool hdc_can_param_request_sequence_is_in_range(uint16_t value)
 {
-    (void)value;
-
-    return (true);
+    return (value <= 1023u);
 }
 
 bool hdc_can_param_request_sequence_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 255.0f));
+    return ((value >= 0.0f) && (value <= 1023.0f));
 }
 
 float hdc_can_param_request_value_encode(float value)

@@ -319,7 +319,7 @@ struct hdc_can_emergency_stop_t {
 /**
  * Signals in message DRIVE_COMMAND.
  *
- * Drive state command, event. Freshness: a 20-bit request number (sequence * 16 + counter) that must be newer than the last accepted one by 1..16 (E2E_MaxDeltaSequence): a replayed or delayed earlier command never acts (an earlier frame is 2^20 - k ahead, outside the window), while up to 15 frames lost in a row are tolerated (the host resends with the next number). The 4-bit counter alone cannot tell an old frame from a new one: every 16th earlier frame carries the next counter value. The last accepted number is the info parameter drive_command_number.
+ * Drive state command, event. Freshness: a 20-bit request number (sequence * 16 + counter) that must be newer than the last accepted one by 1..16 (E2E_MaxDeltaSequence): a replayed or delayed earlier command never acts (an earlier frame is 2^20 - k ahead, outside the window, and one from an earlier wrap fails the CRC, which holds the full number's epoch), while up to 15 frames lost in a row are tolerated (the host resends with the next number). The 4-bit counter alone cannot tell an old frame from a new one: every 16th earlier frame carries the next counter value. The last accepted number is the info parameter drive_command_number. DISARM is fail safe, like EMERGENCY_STOP: executed with a good CRC whatever its number (a console that fell behind can still take the arm out of control); a stale DISARM does not move the numbering.
  *
  * All signal values are as on the CAN bus.
  */
@@ -352,7 +352,7 @@ struct hdc_can_drive_command_t {
     uint8_t command;
 
     /**
-     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
+     * E2E request number, high bits on the wire: the frame's wire number is sequence * 16 + counter, the low bits of the full request number both ends keep (24 bits); the bits above, the epoch, are in the CRC (low byte XORed into the data ID). The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
@@ -759,7 +759,7 @@ struct hdc_can_param_response_t {
     /**
      * Request number (sequence * 16 + counter) of the PARAM_REQUEST this answers.
      *
-     * Range: 0..4095 (0..4095 -)
+     * Range: 0..16383 (0..16383 -)
      * Scale: 1
      * Offset: 0
      */
@@ -904,7 +904,7 @@ struct hdc_can_trace_status_t {
 /**
  * Signals in message PARAM_REQUEST.
  *
- * Parameter service request, event (tuning console). Freshness: a 12-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or it is not executed and answered STALE with the last accepted number (a new host resumes after it). A replay of any of the last 4080 requests never acts; the frame has no room for more bits (param_id is 8 bits to make room for sequence).
+ * Parameter service request, event (tuning console). Freshness: a 14-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or it is not executed and answered STALE with the last accepted number (a new host resumes after it). A replay of any of the last 16368 requests never acts; one from an earlier wrap of the 14 bits fails the CRC, which holds the full number's epoch (protocol/README.md, Request numbers). op has the 2 bits its 4 values need, param_id 8 bits, sequence the other 10.
  *
  * All signal values are as on the CAN bus.
  */
@@ -946,13 +946,13 @@ struct hdc_can_param_request_t {
     uint8_t param_id;
 
     /**
-     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
+     * E2E request number, high bits on the wire: the frame's wire number is sequence * 16 + counter, the low bits of the full request number both ends keep (24 bits); the bits above, the epoch, are in the CRC (low byte XORed into the data ID). The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
      *
-     * Range: 0..255 (0..255 -)
+     * Range: 0..1023 (0..1023 -)
      * Scale: 1
      * Offset: 0
      */
-    uint8_t sequence;
+    uint16_t sequence;
 
     /**
      * Value to write (IEEE float32, SI unit of the parameter); 0 for other operations.
@@ -1111,7 +1111,7 @@ struct hdc_can_trace_trigger_t {
 /**
  * Signals in message TRACE_READ.
  *
- * Trace read-out and control, event. Freshness: a 20-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or answered TRACE_STATUS STALE and not executed; the last accepted number is the info parameter trace_read_number. PREPARE grants exactly one following TRACE_CONFIG or TRACE_TRIGGER, which have no room for a request number: without a fresh PREPARE before it they are not executed.
+ * Trace read-out and control, event. Freshness: a 20-bit request number (sequence * 16 + counter), newer than the last accepted by 1..16 (E2E_MaxDeltaSequence), or answered TRACE_STATUS STALE and not executed; the last accepted number is the info parameter trace_read_number. PREPARE grants exactly one following TRACE_CONFIG or TRACE_TRIGGER, which have no room for a request number: without a fresh PREPARE before it they are not executed. The grant ends at the drive's next joint cycle.
  *
  * All signal values are as on the CAN bus.
  */
@@ -1162,7 +1162,7 @@ struct hdc_can_trace_read_t {
     uint8_t count;
 
     /**
-     * E2E request number, high bits: the frame's request number is sequence * 16 + counter. The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
+     * E2E request number, high bits on the wire: the frame's wire number is sequence * 16 + counter, the low bits of the full request number both ends keep (24 bits); the bits above, the epoch, are in the CRC (low byte XORed into the data ID). The drive acts on a frame only if its number is newer than the last one it accepted, by 1..E2E_MaxDeltaSequence.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
@@ -4099,7 +4099,7 @@ bool hdc_can_param_request_param_id_is_in_phys_range(float value);
  *
  * @return Encoded signal.
  */
-uint8_t hdc_can_param_request_sequence_encode(float value);
+uint16_t hdc_can_param_request_sequence_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -4108,7 +4108,7 @@ uint8_t hdc_can_param_request_sequence_encode(float value);
  *
  * @return Decoded signal.
  */
-float hdc_can_param_request_sequence_decode(uint8_t value);
+float hdc_can_param_request_sequence_decode(uint16_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -4117,7 +4117,7 @@ float hdc_can_param_request_sequence_decode(uint8_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool hdc_can_param_request_sequence_is_in_range(uint8_t value);
+bool hdc_can_param_request_sequence_is_in_range(uint16_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.

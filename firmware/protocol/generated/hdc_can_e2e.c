@@ -72,7 +72,7 @@ static const entry_t ENTRIES[HDC_CAN_E2E_FRAME_COUNT] = {
        state machine (window, min ok / max error init, valid, invalid) */
     {0x600u, {{0xB0u, 0xB1u, 0xB2u, 0xB3u, 0xB4u, 0xB5u, 0xB6u, 0xB7u,
                0xB8u, 0xB9u, 0xBAu, 0xBBu, 0xBCu, 0xBDu, 0xBEu, 0xBFu},
-              8u, 15u, 8u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
+              8u, 15u, 10u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
     /* TRACE_CONFIG: data IDs, length, max delta counter, sequence bits, max delta sequence,
        state machine (window, min ok / max error init, valid, invalid) */
     {0x640u, {{0xE0u, 0xE1u, 0xE2u, 0xE3u, 0xE4u, 0xE5u, 0xE6u, 0xE7u,
