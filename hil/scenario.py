@@ -12,6 +12,7 @@ types and out-of-range values raise ScenarioError naming the key and its valid r
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -451,3 +452,13 @@ def load_scenario(path: str | Path = DEFAULT_SCENARIO) -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     return parse_scenario(doc, source=str(path))
+
+
+def load_scenario_for(program: str, path: str | Path) -> Scenario:
+    """load_scenario for a command line: a file that cannot be used is one line on stderr
+    naming what is wrong, and exit code 2 (no traceback)."""
+    try:
+        return load_scenario(path)
+    except ScenarioError as e:
+        print(f"{program}: {e}", file=sys.stderr)
+        raise SystemExit(2) from None

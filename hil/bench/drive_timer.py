@@ -32,7 +32,7 @@ from hil.bench.firmware_config import firmware_config
 from hil.bench.in_process_drive import InProcessDrive
 from hil.bench.realtime_process import (AbsoluteSleep, LatencyRecord, enter_realtime,
                                         freeze_heap, open_bus)
-from hil.scenario import DEFAULT_SCENARIO, load_scenario
+from hil.scenario import DEFAULT_SCENARIO, load_scenario_for
 
 RUNNING = 2
 DRIVE_TAG = "drive"   # on udp_multicast what we send comes back to us: we drop it by this tag
@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.deadline_us < 10:
         ap.error("--deadline-us must be >= 10")
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_for("python -m hil.bench.drive_timer", args.scenario)
     fw = drivecore.load("f32")
     from hil.experiments.paper import VARIANTS   # the paper's two runs: deadbeat, continuous
     variant = {v.name: v for v in VARIANTS}[args.variant]

@@ -26,7 +26,7 @@ import numpy as np
 
 from hil.bench.realtime import BENCH_TAG, NeverRunning, RealtimeBench
 from hil.bench.realtime_process import enter_realtime, freeze_heap, open_bus, tracked_objects
-from hil.scenario import DEFAULT_SCENARIO, load_scenario
+from hil.scenario import DEFAULT_SCENARIO, load_scenario_for
 
 
 def _maxrss_kib() -> int:
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--record", type=Path, default=None, help="the signal record, NPZ")
     args = ap.parse_args(argv)
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_for("python -m hil.bench.follower", args.scenario)
     if args.duration is not None:
         scenario = dataclasses.replace(scenario, task=dataclasses.replace(
             scenario.task, duration=args.duration))

@@ -30,7 +30,7 @@ from protocol.codec import FrameRejected, Protocol, ProtocolError
 
 from hil.bench.lockstep import RUNNING, SYNC_MODULUS
 from hil.plant.contact_plant import ContactPlant
-from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario_for
 
 IDLE = 0
 
@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     except (can.CanError, OSError, ValueError) as e:
         print(f"bench_node: cannot open {args.interface} {args.channel}: {e}", file=sys.stderr)
         return 2
-    node = PlantNode(load_scenario(args.scenario), bus, speed=args.speed,
+    node = PlantNode(load_scenario_for("python -m hil.bench.plant_node", args.scenario), bus, speed=args.speed,
                      reply_timeout_s=args.reply_timeout)
     print(f"bench_node: plant on {args.interface} {args.channel}, joint period "
           f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time", file=sys.stderr, flush=True)

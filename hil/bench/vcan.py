@@ -28,7 +28,7 @@ import drivecore
 from hil.bench.lockstep import Bench, BenchTiming, RunRecord
 from hil.bench.firmware_config import RunVariant, firmware_config, write_config_file
 from hil.experiments.paper import VARIANTS, summary, write_outputs
-from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
+from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario, load_scenario_for
 
 REPO = Path(__file__).resolve().parents[2]
 DRIVE_BINARY = REPO / "build" / "native" / "hdc-drive"
@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
               f"sudo ip link set up {args.channel}", file=sys.stderr)
         return 2
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_for("python -m hil.bench.vcan", args.scenario)
     print(f"Running {scenario.title} over SocketCAN {args.channel}: firmware process "
           f"{DRIVE_BINARY.name}, bench on python-can socketcan, candump -l recording")
     records = {}

@@ -199,3 +199,18 @@ def test_the_paper_entry_point_refuses_a_bad_scenario_with_a_message(tmp_path, c
 def test_the_paper_entry_point_refuses_a_file_that_is_not_text(tmp_path, capsys):
     code, err = _paper_main(tmp_path, capsys, b"title = \"\xff\"\n")
     assert code == 2 and "bad.toml: not a text file" in err, err
+
+
+def test_command_lines_refuse_a_bad_scenario_in_one_line_with_exit_code_2(tmp_path, capsys):
+    """Every bench entry point (follower, drive_timer, plant_node, vcan) loads its --scenario
+    through load_scenario_for: a bad file is a message naming it, not a traceback."""
+    import pytest
+    from hil.scenario import load_scenario_for
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe not text")
+    with pytest.raises(SystemExit) as exit_info:
+        load_scenario_for("python -m hil.bench.follower", bad)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("python -m hil.bench.follower: ") and str(bad) in err
+    assert "Traceback" not in err
