@@ -184,6 +184,9 @@ class DriveClient:
 
     def _send_numbered(self, name: str, signals: dict[str, object]) -> int:
         """Send a frame of a request stream with the next request number; returns the number.
+        Callers hold self._lock: the number is taken under _enc_lock but sent after it (a
+        listener may send from the transmit path), so two unlocked senders could put N+1 on
+        the bus before N, and the drive would drop N as stale.
         The number's low 4 bits are the E2E counter, the next bits the `sequence` signal, and
         the rest (the epoch) goes into the CRC (protocol/README.md, Request numbers)."""
         with self._enc_lock:

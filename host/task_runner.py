@@ -194,8 +194,12 @@ class TaskRunner:
                 out.stop_reason = "completed"
         finally:
             self.started.set()
-            self.client.command("DISARM")
-            self.client.remove_listener(self._on_frame)
+            self.client.remove_listener(self._on_frame)   # first: nothing may keep it attached
+            try:
+                self.client.command("DISARM")
+            except DriveError as e:   # the run's own outcome stays the error; this is added
+                out.stop_reason = (f"{out.stop_reason or 'stopped'}; DISARM not confirmed: {e} "
+                                   "(use `disarm`, or the emergency stop)")
         try:
             self.client.wait_state(("IDLE", "FAULT", "ESTOP"), 2.0)
         except DriveError:

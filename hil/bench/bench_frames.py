@@ -36,20 +36,21 @@ class PlantFrames:
 
 
 class DriveCommands:
-    """DRIVE_COMMAND frames. Where hdc.dbc gives the command a request number (sequence * 16 +
-    the E2E counter, which the drive accepts only if newer than the last), the sequence steps
-    each time the counter wraps, so every frame is newer than the one before."""
+    """DRIVE_COMMAND frames, each with the next full request number (hdc.dbc: the `sequence`
+    signal and the E2E counter carry it, its epoch is folded into the CRC; the drive takes a
+    frame only if its number is newer than the last), set by the E2E sender's own rule. A
+    drive that lacks request numbers (no `sequence` signal) gets plain frames."""
 
     def __init__(self, proto: Protocol) -> None:
         self._encode = proto.encoder("DRIVE_COMMAND")
         self._names = proto.layout("DRIVE_COMMAND").signal_names
         self._sender = proto.sender("DRIVE_COMMAND")
-        self._sequence = 0
-        self._sent = 0
+        self._numbered = "sequence" in self._names
+        self._next = 0
 
     def __call__(self, command: int) -> can.Message:
-        if self._sent and self._sender.counter == 0:
-            self._sequence += 1
-        self._sent += 1
-        given = {"command": command, "argument": 0, "sequence": self._sequence & 0xFFFF}
+        given = {"command": command, "argument": 0, "sequence": 0}
+        if self._numbered:
+            given["sequence"] = self._sender.request_number(self._next)
+            self._next += 1
         return self._encode(*(given[n] for n in self._names))

@@ -230,7 +230,7 @@ class Bench:
         self._state = 0
         self._start_drive()   # returns with cycle k0 done: the drive is RUNNING, t = 0
 
-        rec = _Recording(n)
+        rec = _Recording()
         delay = deque([(0.0, 0.0)] * self.timing.torque_delay_cycles)  # empty: no extra delay
         held = False
         drive_lost = False
@@ -306,7 +306,7 @@ class _Recording:
                 ("velocity_tangential", 1, float), ("velocity_desired", 1, float),
                 ("contact_force", 1, float), ("in_contact", 1, bool), ("tip", 2, float))
 
-    def __init__(self, n: int) -> None:
+    def __init__(self) -> None:
         self.rows: list[tuple[float, ...]] = []
 
     def sample(self, t: float, plant: tuple[float, float, float, float, float, float, float,

@@ -406,28 +406,42 @@ def run_pair(follower_argv: list[str], drive_argv: list[str], out: Path, *,
     """The follower process, then (once it is set up and waiting) the drive process; the
     drive is stopped (SIGTERM: zero torque, statistics written) when the follower is done.
     Returns what both wrote: out/follower.json and out/drive.json."""
+    for stale in ("follower.json", "drive.json", "record.npz"):   # never report a previous run
+        (out / stale).unlink(missing_ok=True)
     follower = subprocess.Popen(follower_argv, stdout=subprocess.PIPE, text=True)
     assert follower.stdout is not None
-    if follower.stdout.readline().strip() != "ready":   # set up, waiting for the first SYNC
-        follower.wait()
-        return {"drive": None, "follower": {
-            "failed": f"the follower did not start (exit code {follower.returncode}; its "
-                      "messages are above)", "process": {}}}
-    drive = subprocess.Popen(drive_argv)
     try:
-        follower.wait(timeout=timeout_s)
-    finally:
-        if follower.poll() is None:
+        if follower.stdout.readline().strip() != "ready":   # set up, waiting for the first SYNC
             follower.kill()
-        drive.send_signal(signal.SIGTERM)
+            follower.wait(timeout=10)
+            return {"drive": None, "follower": {
+                "failed": f"the follower did not start (exit code {follower.returncode}; its "
+                          "messages are above)", "process": {}}}
+        drive = subprocess.Popen(drive_argv)
+        failed = None
         try:
-            drive.wait(timeout=10)
+            follower.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
-            drive.kill()
+            failed = f"the follower did not finish within {timeout_s:.0f} s"
+        finally:
+            if follower.poll() is None:
+                follower.kill()
+                follower.wait(timeout=10)
+            drive.send_signal(signal.SIGTERM)
+            try:
+                drive.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                drive.kill()
+    finally:
+        follower.stdout.close()
+    if failed is None and follower.returncode not in (0, 1):
+        failed = f"the follower ended with exit code {follower.returncode} (its messages are above)"
     figures: dict[str, Any] = {}
     for name in ("drive", "follower"):
         path = out / f"{name}.json"
         figures[name] = json.loads(path.read_text()) if path.exists() else None
+    if failed is not None:
+        figures["follower"] = {**(figures["follower"] or {"process": {}}), "failed": failed}
     return figures
 
 
