@@ -129,20 +129,19 @@ def test_emergency_stop_from_cansend_zeroes_torque_within_one_cycle(scenario, ch
     frames = bus_order(dump.path)
     i = next(n for n, m in enumerate(frames) if m.arbitration_id == 0x001)
     proto = Protocol()
-    after = []
-    for m in frames[i + 1:]:
-        if m.arbitration_id in (0x180, 0x300):
-            after.append(proto.decode(m))
-    torques = [n for n, r in enumerate(after) if r.name == "TORQUE_CMD"]
-    zero = [n for n in torques
-            if after[n].signals["tau1"] == 0.0 and after[n].signals["tau2"] == 0.0]
-    # within one joint cycle: the torque of the cycle in flight when the stop came may have
-    # been computed before the drive read it (on a busy machine its frame reaches the bus just
-    # after cansend's); the next one is zero, and so is every one after it
-    assert zero and zero[0] in torques[:2], [after[n].signals for n in torques[:3]]
-    assert zero == torques[torques.index(zero[0]):]
-    assert after[zero[0]].signals["drive_state"] == 4
-    status = next(r for r in after[zero[0]:] if r.name == "DRIVE_STATUS")
+    after = [proto.decode(m) for m in frames[i + 1:] if m.arbitration_id in (0x080, 0x180, 0x300)]
+    # the answer to the first SYNC after the stop is zero, and so is every torque after it
+    # (a TORQUE_CMD answering a SYNC that was on the bus before the stop may come after it in
+    # bus order: the drive read that SYNC first)
+    first_sync = next(r.signals["cycle"] for r in after if r.name == "SYNC")
+    answer = next(n for n, r in enumerate(after)
+                  if r.name == "TORQUE_CMD" and r.signals["cycle"] == first_sync)
+    early = [r for r in after[:answer] if r.name == "TORQUE_CMD"]
+    assert len(early) <= 1, [r.signals for r in early]
+    later = [r for r in after[answer:] if r.name == "TORQUE_CMD"]
+    assert all(r.signals["tau1"] == 0.0 and r.signals["tau2"] == 0.0 for r in later)
+    assert after[answer].signals["drive_state"] == 4
+    status = next(r for r in after[answer:] if r.name == "DRIVE_STATUS")
     assert status.signals["drive_state"] == 4 and int(status.signals["fault_bits"]) & 0x20
     # what the bench logged is what candump saw, frame for frame; the one frame from cansend
     # arrives asynchronously, so the bench may read it a few frames later than it was sent
