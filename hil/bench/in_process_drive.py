@@ -81,7 +81,8 @@ class InProcessDrive:
         rx.id = msg.arbitration_id
         rx.dlc = msg.dlc
         # the payload, zero-padded to the struct's 8 bytes, in one copy
-        ffi.memmove(rx.data, bytes(msg.data[:8]).ljust(8, b"\0"), 8)
+        data = msg.data
+        ffi.memmove(rx.data, data if len(data) == 8 else bytes(data[:8]).ljust(8, b"\0"), 8)
         out = []
         tx = self._tx
         timed = self.report_tick_time and msg.arbitration_id == SYNC_ID  # the joint tick

@@ -50,7 +50,7 @@ class BenchTiming:
     max_preroll_cycles: int = 200     # cycles to get the drive RUNNING before giving up
 
 
-@dataclass
+@dataclass(slots=True)
 class LoggedFrame:
     timestamp: float   # simulated bus time, s
     direction: str     # "tx" (sent by the bench) or "rx"
