@@ -36,3 +36,18 @@ def param(h: Any, op: str, param_id: int = 0, value: float = 0.0) -> dict[str, A
     replies = request(h, "PARAM_REQUEST", op=ops[op], param_id=param_id, value=value)
     (r,) = [m for m in replies if m.name == "PARAM_RESPONSE"]
     return dict(r.signals)
+
+
+def cycle(h: Any, setpoint: bool = False, skip: int = 0) -> list[Any]:
+    """One joint cycle of a plant that keeps measuring (in task cycles the force, and the
+    host's set-point if `setpoint`), then SYNC; `skip` lost SYNC periods before it."""
+    h.cycle += skip
+    if h.cycle % int(h.drive.drive.cfg.joint_ratio) == 0:
+        h.send("FORCE_MEAS", fx=0.0, fy=10.0)
+        if setpoint:
+            h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)
+    for j in (0, 1):
+        h.send(f"JOINT{j + 1}_MEAS", position=float(h.q0[j]), velocity=0.0)
+    replies = h.send("SYNC", cycle=h.cycle % 60000)
+    h.cycle += 1
+    return replies

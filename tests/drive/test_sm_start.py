@@ -1,25 +1,16 @@
 """Review: START does not require the TASK_SETPOINT (or SYNC) state machine to be VALID."""
 import can
-from .requests import command
+from functools import partial
+
+from .requests import command, cycle
+
+_cycle = partial(cycle, setpoint=True)   # a host that sends its set-points
 
 
 def _corrupt(h, name, **s):
     msg = h.host.encode(name, s)
     data = bytearray(msg.data); data[0] ^= 0xFF
     h.send_raw(can.Message(arbitration_id=msg.arbitration_id, data=bytes(data), is_extended_id=False))
-
-
-def _cycle(h, setpoint=True):
-    task = h.cycle % int(h.drive.drive.cfg.joint_ratio) == 0
-    if task:
-        h.send("FORCE_MEAS", fx=0.0, fy=10.0)
-        if setpoint:
-            h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)
-    for j in (0, 1):
-        h.send(f"JOINT{j + 1}_MEAS", position=float(h.q0[j]), velocity=0.0)
-    r = h.send("SYNC", cycle=h.cycle % 60000)
-    h.cycle += 1
-    return r
 
 
 def test_start_with_invalid_setpoint_stream(harness):

@@ -7,23 +7,9 @@ from typing import Any
 
 from protocol.parameter_table import load_faults, load_parameters
 
-from .requests import command, param
+from .requests import command, cycle as _quiet_cycle, param
 
 START_EXPIRED = next(f.mask for f in load_faults() if f.name == "START_EXPIRED")
-
-
-def _quiet_cycle(h: Any, setpoint: bool = False) -> list[Any]:
-    """One joint cycle of a plant that keeps measuring, and a host that sends no set-point."""
-    task = h.cycle % int(h.drive.drive.cfg.joint_ratio) == 0
-    if task:
-        h.send("FORCE_MEAS", fx=0.0, fy=10.0)
-        if setpoint:
-            h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)
-    for j in (0, 1):
-        h.send(f"JOINT{j + 1}_MEAS", position=float(h.q0[j]), velocity=0.0)
-    replies = h.send("SYNC", cycle=h.cycle % 60000)
-    h.cycle += 1
-    return replies
 
 
 def _armed_and_started(h: Any) -> None:

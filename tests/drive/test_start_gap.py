@@ -1,21 +1,7 @@
 """Review: a START past its start_timeout still acts when the expiry was reached through a
 SYNC gap (on_sync adds the lost periods to start_age, run_cycle tests the start condition first)."""
-from .requests import command, param
+from .requests import command, cycle as _cycle, param
 from protocol.parameter_table import load_parameters
-
-
-def _cycle(h, setpoint=False, skip=0):
-    h.cycle += skip
-    task = h.cycle % int(h.drive.drive.cfg.joint_ratio) == 0
-    if task:
-        h.send("FORCE_MEAS", fx=0.0, fy=10.0)
-        if setpoint:
-            h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)
-    for j in (0, 1):
-        h.send(f"JOINT{j + 1}_MEAS", position=float(h.q0[j]), velocity=0.0)
-    r = h.send("SYNC", cycle=h.cycle % 60000)
-    h.cycle += 1
-    return r
 
 
 def test_start_after_gap(harness):
