@@ -8,6 +8,7 @@ from hil.scenario import load_scenario
 from protocol.codec import Protocol
 
 from .requests import request
+from .stored_set import stored_set as _stored_set
 
 
 def _param(harness, op: str, param_id: int = 0, value: float = 0.0):
@@ -118,16 +119,6 @@ def _ram_store(fw: drivecore.Firmware):
     flash = fw.ffi.new("hdc_flash *")
     assert fw.lib.hdc_ram_flash_init(rf, flash, 2048, 2, 8)
     return rf, flash
-
-
-def _stored_set(fw: drivecore.Firmware, tau_max1: float) -> bytes:
-    cfg = fw.ffi.new("hdc_config *")
-    limits = fw.ffi.new("hdc_drive_limits *")
-    fw.lib.hdc_params_defaults(cfg, limits)
-    cfg.sliding.tau_max[0] = tau_max1
-    buf = fw.ffi.new("uint8_t[]", fw.lib.HDC_PARAMS_STORED_BYTES)
-    n = fw.lib.hdc_params_serialise(cfg, limits, buf, fw.lib.HDC_PARAMS_STORED_BYTES)
-    return bytes(fw.ffi.buffer(buf, n))
 
 
 def test_an_emergency_stop_while_booting_still_loads_the_store_and_stays_latched():

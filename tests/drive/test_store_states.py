@@ -16,6 +16,7 @@ from protocol.parameter_table import load_faults, load_parameters
 
 from .conftest import DriveHarness, _NoBus
 from .requests import command, param
+from .stored_set import stored_set as _stored_set
 
 STATES = dict(next(p for p in load_parameters() if p.name == "store_state").choices)
 STORE = next(f.mask for f in load_faults() if f.name == "STORE")
@@ -25,16 +26,6 @@ TAU_A, TAU_B = 123.0, 321.0          # tau_max1 of the older (A) and the newer (
 @pytest.fixture(scope="module")
 def fw() -> drivecore.Firmware:
     return drivecore.load("f32")
-
-
-def _stored_set(fw: drivecore.Firmware, tau_max1: float) -> bytes:
-    cfg = fw.ffi.new("hdc_config *")
-    limits = fw.ffi.new("hdc_drive_limits *")
-    fw.lib.hdc_params_defaults(cfg, limits)
-    cfg.sliding.tau_max[0] = tau_max1
-    buf = fw.ffi.new("uint8_t[]", fw.lib.HDC_PARAMS_STORED_BYTES)
-    n = fw.lib.hdc_params_serialise(cfg, limits, buf, fw.lib.HDC_PARAMS_STORED_BYTES)
-    return bytes(fw.ffi.buffer(buf, n))
 
 
 class Medium:

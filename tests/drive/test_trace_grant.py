@@ -2,7 +2,6 @@
 PREPARE whose TRACE_CONFIG is lost leaves a grant that a recorded TRACE_TRIGGER replayed much
 later uses (the drive arms a capture no host asked for; a finished capture is overwritten)."""
 from tests.drive.test_replay import Numbered
-from .requests import param
 
 
 def test_lingering_grant(harness):
@@ -24,7 +23,6 @@ def test_lingering_grant(harness):
     for _ in range(3000):                                      # 3 s of normal traffic
         h.cycle_frames()
     h.send_raw(trigger)                                        # a replayed old TRIGGER
-    print("trace state", int(d.trace.state))
     assert int(d.trace.state) == lib.HDC_TRACE_DONE, "replayed TRACE_TRIGGER re-armed the trace"
 
 
