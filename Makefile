@@ -34,7 +34,7 @@ LIB_SRCS   := $(CORE_SRCS) $(PROTO_SRCS) $(DRIVE_SRCS) $(STORE_SRCS)
 ARM_FLAGS  := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb -O2 \
               -ffunction-sections -fdata-sections
 
-.PHONY: all native venv test demo robustness hil-vcan vm-deps firmware-arm bench clean check-no-malloc realtime
+.PHONY: all native venv test demo robustness campaign hil-vcan vm-deps firmware-arm bench clean check-no-malloc realtime
 
 all: native venv
 
@@ -109,6 +109,14 @@ vm-deps:
 # The dead-beat task on plants unlike the nominal model (masses +-30 %, 2 kg payload).
 robustness: native venv
 	$(VPY) -m hil.experiments.robustness
+
+# A campaign (hil/campaigns/$(CAMPAIGN).toml) on dask.distributed: a LocalCluster with one
+# worker process per core, or SCHEDULER=tcp://HOST:8786; Parquet results, figures and a
+# summary in out/campaign/<name>/. Interrupted, it resumes: run it again.
+CAMPAIGN  ?= paper_robustness
+SCHEDULER ?=
+campaign: native venv
+	$(VPY) -m hil.campaign run hil/campaigns/$(CAMPAIGN).toml --out out/campaign $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 # Real time on this host (no SocketCAN needed): the drive on its own 1 kHz timer and the
 # follower, two processes on a python-can udp_multicast bus; the paper task, then a 60 s
