@@ -15,7 +15,8 @@ import math
 import sys
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal
 
@@ -35,6 +36,9 @@ __all__ = [
     "DEFAULT_SCENARIO",
     "load_scenario",
     "parse_scenario",
+    "drive_joint_ratios",
+    "joint_ratio_refusal",
+    "with_controller",
 ]
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parent / "scenarios" / "paper_section5.toml"
@@ -225,7 +229,7 @@ _TASK_KEYS = {
 }
 _CONTROLLER_KEYS = {
     "Ts": _f(0.0, 1.0, "s", default=0.01, lo_open=True),
-    "joint_ratio": _Key("int", 10, 1, 1_000_000),
+    "joint_ratio": _Key("int", 10, 1),   # and what a drive accepts: joint_ratio_refusal()
     "task_delay": _f(0.0, 1.0, "s", default=0.01),
     "rho": _v(2, 0.0, 1e5, "N m", default=(100.0, 100.0), lo_open=True),
     "torque_saturation": _f(0.0, 1e5, "N m", default=500.0, lo_open=True),
@@ -256,6 +260,31 @@ _TOP_STRINGS = ("title", "description")
 
 
 # --------------------------------------------------------------------------- validation
+@lru_cache(maxsize=1)
+def drive_joint_ratios() -> tuple[int, ...]:
+    """The joint ratios a drive accepts (hdc_params_validate, firmware/drive/param_service.c):
+    its parameter table's range, read from protocol/parameters.toml (the source of the
+    firmware's generated table), and divisors of the SYNC cycle wrap (protocol/hdc.dbc), so that
+    task cycles stay aligned across it. The core alone (hdc_config_validate) would take up to
+    1000; the drive is what runs, on the bench as on a board."""
+    from protocol.dbc import SYNC_MODULUS            # cantools: only when a ratio is checked
+    from protocol.parameter_table import load_parameters
+    spec = next(p for p in load_parameters() if p.name == "joint_ratio")
+    return tuple(r for r in range(int(spec.min), int(spec.max) + 1) if SYNC_MODULUS % r == 0)
+
+
+def joint_ratio_refusal(ratio: int) -> str | None:
+    """Why a drive refuses ``ratio`` joint ticks per task tick, naming what it accepts (None:
+    accepted)."""
+    ok = drive_joint_ratios()
+    if ratio in ok:
+        return None
+    from protocol.dbc import SYNC_MODULUS
+    return (f"joint_ratio = {ratio!r} is refused by the drive: it accepts {ok[0]} <= joint_ratio "
+            f"<= {ok[-1]} dividing {SYNC_MODULUS} (the SYNC cycle wrap), i.e. one of "
+            + ", ".join(map(str, ok)))
+
+
 def _in_range(key: _Key, x: float) -> bool:
     lo_ok = x > key.lo if key.lo_open else x >= key.lo
     hi_ok = x < key.hi if key.hi_open else x <= key.hi
@@ -366,6 +395,9 @@ def _multiple(a: float, b: float) -> bool:
 
 def _cross_checks(arm: ArmParams, sensor: SensorParams, surface: SurfaceBase,
                   sim: SimulationParams, task: TaskSpec, ctrl: ControllerSpec) -> None:
+    why = joint_ratio_refusal(ctrl.joint_ratio)
+    if why is not None:
+        raise ScenarioError(f"[controller] {why}: set joint_ratio to one of them")
     dt = sim.dt
     steps = task.duration / dt
     if steps > MAX_PLANT_STEPS:
@@ -431,6 +463,21 @@ def _parse(doc: Mapping[str, Any], source: str) -> Scenario:
     return Scenario(arm=arm, sensor=sensor, surface=surface, friction=friction, simulation=sim,
                     task=task, controller=ctrl, imperfections=imp, title=doc.get("title", ""),
                     description=doc.get("description", ""), source=source)
+
+
+def with_controller(scenario: Scenario, settings: Mapping[str, Any]) -> Scenario:
+    """The scenario with some [controller] keys set otherwise, each checked as in a scenario
+    file (type, range) and the whole scenario cross-checked again."""
+    label = "[controller]"
+    unknown = [k for k in settings if k not in _CONTROLLER_KEYS]
+    if unknown:
+        raise ScenarioError(f"{label}: unknown key {unknown[0]!r}; valid keys: "
+                            + ", ".join(_CONTROLLER_KEYS))
+    values = {k: _convert(f"{label} {k}", k, _CONTROLLER_KEYS[k], v) for k, v in settings.items()}
+    ctrl = replace(scenario.controller, **values)
+    _cross_checks(scenario.arm, scenario.sensor, scenario.surface, scenario.simulation,
+                  scenario.task, ctrl)
+    return replace(scenario, controller=ctrl)
 
 
 def load_scenario(path: str | Path = DEFAULT_SCENARIO) -> Scenario:

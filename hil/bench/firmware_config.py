@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -16,7 +17,7 @@ import numpy as np
 import drivecore
 
 from hil.plant.arm_dynamics import inverse_kinematics
-from hil.scenario import Scenario
+from hil.scenario import Scenario, ScenarioError, joint_ratio_refusal, with_controller
 
 TaskLaw = Literal["deadbeat", "continuous"]
 
@@ -25,13 +26,40 @@ class BenchConfigError(ValueError):
     """The scenario asks for something the firmware refuses; the message says what."""
 
 
+# what the bench and the drive must share: a run variant cannot set them for the drive alone
+_BENCH_SHARED = ("Ts", "joint_ratio", "task_delay")
+
+
 @dataclass(frozen=True)
 class RunVariant:
-    """What distinguishes the runs of one scenario (the paper's Figs. 6-8 and Fig. 9)."""
+    """What distinguishes the runs of one scenario (the paper's Figs. 6-8 and Fig. 9, and the
+    dead-beat laws read literally)."""
 
     name: str
     law: TaskLaw = "deadbeat"
     task_delay: float | None = None  # s; None: the scenario's
+    # [controller] keys this run sets over the scenario's, as (key, value) pairs (a mapping is
+    # taken and stored as sorted pairs, so a variant stays hashable)
+    controller: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        pairs = self.controller
+        items = pairs.items() if isinstance(pairs, Mapping) else pairs
+        object.__setattr__(self, "controller", tuple(sorted((str(k), v) for k, v in items)))
+        shared = [k for k, _ in self.controller if k in _BENCH_SHARED]
+        if shared:
+            raise ValueError(f"RunVariant {self.name!r}: {shared[0]} is the bench's as much as the "
+                             "drive's: set it in the scenario's [controller] (task_delay: the "
+                             "variant's task_delay field)")
+
+    def applied_to(self, scenario: Scenario) -> Scenario:
+        """The scenario with this run's controller settings (checked like a scenario file's)."""
+        if not self.controller:
+            return scenario
+        try:
+            return with_controller(scenario, dict(self.controller))
+        except ScenarioError as e:
+            raise BenchConfigError(f"run {self.name!r}: {e}") from None
 
 
 def start_configuration(scenario: Scenario) -> np.ndarray:
@@ -41,13 +69,18 @@ def start_configuration(scenario: Scenario) -> np.ndarray:
 
 
 def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVariant) -> Any:
-    """A validated hdc_config (cffi object) for the scenario and run variant."""
+    """A validated hdc_config (cffi object) for the scenario and run variant (its controller
+    settings applied to the scenario's)."""
     ffi, lib = fw.ffi, fw.lib
+    scenario = variant.applied_to(scenario)
     c = scenario.controller
     cfg = ffi.new("hdc_config *")
     lib.hdc_config_paper_defaults(cfg)
 
     cfg.ts = c.Ts
+    if not 0 < c.joint_ratio <= 0xFFFF:   # hdc_config.joint_ratio is 16 bits: cffi would raise
+        raise BenchConfigError(joint_ratio_refusal(c.joint_ratio) or
+                               f"joint_ratio = {c.joint_ratio} does not fit the firmware")
     cfg.joint_ratio = c.joint_ratio
     delay = c.task_delay if variant.task_delay is None else variant.task_delay
     ticks = delay / c.joint_period

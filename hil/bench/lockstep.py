@@ -28,7 +28,7 @@ from protocol.codec import (RUNNING, SYNC_MODULUS, EncodeError, FrameRejected, P
 
 from hil.bench.bench_frames import DriveCommands, PlantFrames
 from hil.plant.contact_plant import ContactPlant, SensorReading
-from hil.scenario import Scenario
+from hil.scenario import Scenario, joint_ratio_refusal
 
 DRIVE_STATES = choices("DRIVE_STATUS", "drive_state")
 __all__ = ["RUNNING", "SYNC_MODULUS", "Bench", "BenchError", "BenchTiming", "LoggedFrame",
@@ -47,7 +47,10 @@ class BenchTiming:
     torque_delay_cycles: int = 0
     reply_timeout_s: float = 2.0      # wall-clock wait for one TORQUE_CMD before counting it lost
     heartbeat_lost_cycles: int = 5    # consecutive lost TORQUE_CMDs before the plant is held
-    max_preroll_cycles: int = 200     # cycles to get the drive RUNNING before giving up
+    # task cycles (joint_ratio joint cycles each) to get the drive RUNNING before giving up:
+    # enabling waits 2 task cycles and the drive starts on a task cycle, so the pre-roll takes
+    # a number of task cycles whatever the ratio
+    max_preroll_task_cycles: int = 20
 
 
 @dataclass(slots=True)
@@ -86,6 +89,10 @@ class RunRecord:
     # host wall time of each joint cycle of the run, ns (everything this process did for it:
     # plant, codec, bus and, on the loopback, the firmware call); a timing fact, not a result
     cycle_cost_ns: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    # time the contact was open (lambda = 0) in the joint period that starts at t, s: from the
+    # plant's contact state at every integration step, not from the once-per-cycle spring
+    # reading. None: the record's builder did not measure it (then contact loss is unknown).
+    contact_open_s: np.ndarray | None = None
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The run's signals (what is saved and compared; the timing figures are not)."""
@@ -103,6 +110,10 @@ class Bench:
         self.timing = timing or BenchTiming()
         self.proto = protocol or Protocol()
         c = scenario.controller
+        why = joint_ratio_refusal(c.joint_ratio)
+        if why is not None:   # a scenario built in code skips parse_scenario's check
+            raise BenchError(f"{why}: set [controller] joint_ratio to one of them (nothing was "
+                             "sent on the bus)")
         self.tj = c.joint_period
         self.ratio = c.joint_ratio
         self.plant = ContactPlant.from_scenario(scenario)
@@ -202,7 +213,8 @@ class Bench:
         until the drive reports RUNNING (on a task cycle)."""
         enable_at = 2 * self.ratio  # the drive has seen fresh force and set-points by then
         started = False
-        for _ in range(self.timing.max_preroll_cycles):
+        budget = self.timing.max_preroll_task_cycles * self.ratio   # in joint cycles
+        for _ in range(budget):
             command = None
             state = None
             if self._cycle == enable_at:
@@ -218,7 +230,8 @@ class Bench:
                 return
             self._cycle += 1
         raise BenchError(
-            f"the drive did not reach RUNNING within {self.timing.max_preroll_cycles} cycles "
+            f"the drive did not reach RUNNING within {self.timing.max_preroll_task_cycles} task "
+            f"cycles ({budget} joint cycles) "
             f"(last state {DRIVE_STATES.get(self._state, self._state)}, last status "
             f"{self._status_text()}): check that the firmware is running on this bus "
             "and that its configuration matches the scenario")
@@ -239,6 +252,7 @@ class Bench:
         reply: tuple[int, float, float] = (RUNNING, 0.0, 0.0)
         k0 = self._cycle
         done = 0
+        open_seen = self.plant.open_steps    # the plant's running count of open-contact steps
         cost = np.zeros(n, dtype=np.int64)
         clock = time.perf_counter_ns
         for i in range(n):
@@ -272,12 +286,18 @@ class Bench:
             applied = delay.popleft()
             m = self.measurement    # the reading cycle k sent to the drive
             assert m is not None
-            rec.sample(t, self.plant.record_values(), m, (tau1, tau2), applied, state,
-                       task.normal_force_at(t), task.tangential_speed_at(t), self.sign)
-            done = i + 1
+            values = self.plant.record_values()      # the plant at t, before this period
             # brakes released from the cycle the drive reports RUNNING; held again on loss
             if not held:
                 self.plant.step(applied, self.tj)
+                open_now = self.plant.open_steps
+                open_s = (open_now - open_seen) * self.plant.dt
+                open_seen = open_now
+            else:                   # a held plant keeps its contact state over the period
+                open_s = 0.0 if values[-1] else self.tj
+            rec.sample(t, values, m, (tau1, tau2), applied, state, task.normal_force_at(t),
+                       task.tangential_speed_at(t), self.sign, open_s)
+            done = i + 1
             cost[i] = clock() - c0
             if drive_lost:
                 break   # plant held; nobody to talk to
@@ -304,7 +324,9 @@ class _Recording:
                 ("tau_applied", 2, float), ("drive_state", 1, np.int64),
                 ("force_normal", 1, float), ("force_desired", 1, float),
                 ("velocity_tangential", 1, float), ("velocity_desired", 1, float),
-                ("contact_force", 1, float), ("in_contact", 1, bool), ("tip", 2, float))
+                ("contact_force", 1, float), ("in_contact", 1, bool), ("tip", 2, float),
+                ("contact_open_s", 1, float))
+    _WIDTH = sum(width for _, width, _ in _COLUMNS)
 
     def __init__(self) -> None:
         self.rows: list[tuple[float, ...]] = []
@@ -312,17 +334,17 @@ class _Recording:
     def sample(self, t: float, plant: tuple[float, float, float, float, float, float, float,
                                             float, bool],
                m: SensorReading, tau_cmd: tuple[float, float], tau_applied: tuple[float, float],
-               state: int, f_d: float, v_d: float, sign: float) -> None:
-        """One cycle: `plant` is ContactPlant.record_values() (exact quantities), `m` the
-        reading sent to the drive."""
+               state: int, f_d: float, v_d: float, sign: float, open_s: float) -> None:
+        """One cycle: `plant` is ContactPlant.record_values() (exact quantities at t), `m` the
+        reading sent to the drive, `open_s` the time out of contact in the period after t."""
         q1, q2, qd1, qd2, px, py, v_t, lam, contact = plant
         self.rows.append((t, q1, q2, qd1, qd2, tau_cmd[0], tau_cmd[1], tau_applied[0],
                           tau_applied[1], state, m.normal_force, f_d, sign * v_t, v_d, lam,
-                          contact, px, py))
+                          contact, px, py, open_s))
 
     def arrays(self, n: int) -> dict[str, np.ndarray]:
         """The first n samples (a run cut short has fewer than the task's)."""
-        table = np.array(self.rows[:n], dtype=float).reshape(-1, 18)
+        table = np.array(self.rows[:n], dtype=float).reshape(-1, self._WIDTH)
         arrays, col = {}, 0
         for name, width, dtype in self._COLUMNS:
             block = table[:, col:col + width]

@@ -45,6 +45,7 @@ from protocol.codec import EncodeError, FrameRejected, Protocol, ProtocolError
 from hil.bench.bench_frames import DriveCommands, PlantFrames
 from hil.bench.lockstep import DRIVE_STATES, RUNNING, SYNC_MODULUS, BenchError, RunRecord
 from hil.bench.realtime_process import LatencyRecord
+from hil.experiments.task_bounds import bound_violations
 from hil.plant.contact_plant import ContactPlant
 from hil.scenario import DEFAULT_SCENARIO, Scenario
 
@@ -127,7 +128,8 @@ class RealtimeBench:
             "drive_state": np.zeros(n, dtype=np.int64), "force_normal": np.zeros(n),
             "force_desired": np.zeros(n), "velocity_tangential": np.zeros(n),
             "velocity_desired": np.zeros(n), "contact_force": np.zeros(n),
-            "in_contact": np.zeros(n, dtype=np.bool_), "tip": np.zeros((n, 2))}
+            "in_contact": np.zeros(n, dtype=np.bool_), "tip": np.zeros((n, 2)),
+            "contact_open_s": np.zeros(n)}   # summed over each period's plant steps
         for name, column in self._rec.items():
             if name != "t":   # touch every page now (calloc maps them lazily): no page fault later
                 column.fill(0)
@@ -140,6 +142,7 @@ class RealtimeBench:
         self.wake_latency = LatencyRecord(capacity)
         self.sync_to_torque = LatencyRecord(capacity)
         self._tau = np.zeros(2)
+        self._open_seen = 0        # the plant's open-contact steps already in the record
         self.bench_e2e_errors = 0
         self.drive_e2e_errors = 0
 
@@ -167,6 +170,17 @@ class RealtimeBench:
         rec["contact_force"][i] = out.contact_force
         rec["in_contact"][i] = out.in_contact
         rec["tip"][i] = out.tip_position
+        if self.hold_plant and not out.in_contact:   # held off the surface: the whole period
+            rec["contact_open_s"][i] = self.tj
+
+    def _count_open(self, tj: float) -> None:
+        """The time out of contact of the plant step just taken, into the row of the period it
+        integrated (the plant's time counts the periods since t = 0)."""
+        now = self.plant.open_steps
+        row = int(self.plant.time / tj + 0.5) - 1
+        if 0 <= row < self.n_task:
+            self._rec["contact_open_s"][row] += (now - self._open_seen) * self.plant.dt
+        self._open_seen = now
 
     def run(self, timeout_s: float = 120.0) -> RealtimeResult:
         proto, bus, tj, ratio, task = self.proto, self.bus, self.tj, self.ratio, self.scenario.task
@@ -258,6 +272,7 @@ class RealtimeBench:
                 if cyc == last_k and pending_row == i and not self.hold_plant:
                     rec["tau_applied"][i] = tau
                     self.plant.step(tau, tj)   # TORQUE_CMD(k) drives the period after SYNC(k)
+                    self._count_open(tj)
                     pending_row = -1
                 continue
             # ---------------------------------------------------------------- SYNC(k)
@@ -300,6 +315,7 @@ class RealtimeBench:
                             rec["tau_applied"][pending_row] = tau
                             pending_row = -1
                         self.plant.step(tau, tj)
+                        self._count_open(tj)
                         catch_up += 1
                     lag_max = max(lag_max, now_mono - wall0 - self.plant.time)
             if not torque_seen:
@@ -372,29 +388,6 @@ class RealtimeBench:
 
 
 # ---------------------------------------------------------------------- this host, two processes
-# The paper task's acceptance bounds (issue 3; tests/bench/test_paper_task.py asserts them on
-# the lockstep run). Here they are only reported: a real-time run is a fact about the machine.
-PAPER_BOUNDS = (("force", "settle_samples", 15), ("force", "step_overshoot_pct", 25),
-                ("force", "rms_error_N", 1.6), ("velocity", "settle_samples", 5),
-                ("velocity", "step_overshoot_pct", 10))
-
-
-def paper_bound_violations(metrics: dict[str, Any]) -> list[str]:
-    """What of the paper task's bounds a run's metrics break (empty: within all of them)."""
-    bad = []
-    for group, key, bound in PAPER_BOUNDS:
-        value = metrics[group][key]
-        if value is None or value > bound:
-            bad.append(f"{group}.{key} = {value} (bound {bound})")
-    if metrics["contact_lost_s"] != 0:
-        bad.append(f"contact_lost_s = {metrics['contact_lost_s']}")
-    if metrics["bus"]["e2e_errors"] != 0:
-        bad.append(f"bus.e2e_errors = {metrics['bus']['e2e_errors']}")
-    if not metrics["bus"]["load_pct"] < 60:
-        bad.append(f"bus.load_pct = {metrics['bus']['load_pct']:.1f} (bound 60)")
-    return bad
-
-
 def _cpus() -> tuple[int | None, int | None]:
     """The drive on one CPU, the follower on another, when there are two to choose from."""
     cpus = sorted(os.sched_getaffinity(0))
@@ -528,7 +521,7 @@ def describe(title: str, figures: dict[str, Any]) -> str:
             lines.append(f"  run: {f['stop_reason']}, {f['cycles_recorded']} cycles recorded")
             m = f.get("metrics")
             if m:
-                bad = paper_bound_violations(m)
+                bad = bound_violations(m)
                 lines.append(
                     f"  metrics: force rms {m['force']['rms_error_N']:.3f} N, overshoot "
                     f"{m['force']['step_overshoot_pct']:.1f} %, settles "

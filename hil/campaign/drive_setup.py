@@ -22,7 +22,7 @@ PARAM_RESULTS = {0: "ok", 1: "unknown parameter", 2: "read-only", 3: "out of ran
 
 
 def _variant(campaign: Campaign) -> RunVariant:
-    from hil.experiments.paper import VARIANTS
+    from hil.experiments.paper import DEMO_VARIANTS as VARIANTS
     return next(v for v in VARIANTS if v.name == campaign.variant)
 
 
@@ -31,7 +31,8 @@ def drive_configuration(campaign: Campaign, run: RunInputs) -> tuple[Any, Any]:
     write the drive refused and why."""
     fw = drivecore.load("f32")
     ffi, lib = fw.ffi, fw.lib
-    cfg = firmware_config(fw, run.model_scenario, _variant(campaign))
+    variant = _variant(campaign)
+    cfg = firmware_config(fw, variant.applied_to(run.model_scenario), variant)
     limits = ffi.new("hdc_drive_limits *")
     lib.hdc_drive_default_limits(cfg, limits)
     why = ffi.new("hdc_status *")
@@ -73,10 +74,11 @@ def run_lockstep(campaign: Campaign, run: RunInputs) -> tuple[RunRecord, int]:
     fw = drivecore.load("f32")
     cfg, limits = drive_configuration(campaign, run)
     drive = InProcessDrive(None, cfg, fw, limits=limits)
+    scenario = _variant(campaign).applied_to(run.scenario)   # the bench sees the drive's settings
     with SynchronousBus(drive, channel="hdc-campaign") as wire:
         if not run.wire:
-            return Bench(run.scenario, wire).run(), 0
-        from hil.bench.wire_faults import ImpairedBus, WireFaults
-        with ImpairedBus(wire, WireFaults.from_dict(run.wire)) as impaired:
-            rec = Bench(run.scenario, impaired).run()
-            return rec, impaired.injected_total
+            return Bench(scenario, wire).run(), 0
+        from hil.bench.wire_faults import WireFaultBus, WireFaults
+        with WireFaultBus(wire, WireFaults.from_dict(run.wire)) as impaired:
+            rec = Bench(scenario, impaired).run()
+            return rec, impaired.injected()

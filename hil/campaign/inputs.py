@@ -13,8 +13,12 @@
     controller.<key>   a [controller] key of the scenario (rho sets both joints; rho_1, rho_2)
     param.<name>       a writable parameter of protocol/parameters.toml, written into the
                        drive's configuration with the drive's own checks (hdc_params_write)
-    wire.measurement_delay_cycles, wire.<fault>.<FRAME>   the bench's wire (hil.bench.wire_faults):
-                       <fault> one of its kinds, <FRAME> a frame the bench sends"""
+    wire.<fault>.<FRAME>   the rate of one fault kind of hil.bench.wire_faults (drop, late,
+                       duplicate, replay, corrupt, reorder) on one frame of the DBC, from RUNNING
+    wire.measurement_delay_cycles   the joint measurements (JOINT1/2_MEAS) arrive this many joint
+                       cycles late, from the first frame on: a constant transport latency. (The
+                       force frame is not delayed: a FORCE_MEAS that misses its task tick keeps
+                       the drive from starting, a firmware rule; vary wire.late.FORCE_MEAS.)"""
 from __future__ import annotations
 
 import copy
@@ -55,8 +59,8 @@ def _wire_kinds() -> tuple[str, ...]:
 
 
 def _bench_frames() -> tuple[str, ...]:
-    from hil.bench.wire_faults import IMPAIRABLE_FRAMES
-    return tuple(IMPAIRABLE_FRAMES)
+    from hil.bench.wire_faults import frame_names
+    return frame_names()
 
 
 def check_input_name(name: str) -> None:
@@ -182,7 +186,8 @@ def build_run(path: Path, values: dict[str, float], seed: int) -> RunInputs:
             params[key] = value
         elif family == "wire":
             if key == "measurement_delay_cycles":
-                wire[key] = int(round(value))
+                wire.update(measurement_delay_cycles=int(round(value)),
+                            delay_frames=["JOINT1_MEAS", "JOINT2_MEAS"])
             else:
                 kind, _, frame = key.partition(".")
                 wire.setdefault(kind, {})[frame] = value
@@ -193,6 +198,10 @@ def build_run(path: Path, values: dict[str, float], seed: int) -> RunInputs:
                                   f"{path} (sample)")
     if wire:
         wire["seed"] = seed
+        # a latency is there from the first frame; lost or bad frames only once the task runs
+        # (during the pre-roll they would only keep the drive from arming)
+        only_delay = set(wire) <= {"measurement_delay_cycles", "delay_frames", "seed"}
+        wire["active_from"] = "first_frame" if only_delay else "running"
     return RunInputs(scenario=scenario, model_scenario=model, params=params, wire=wire)
 
 

@@ -4,7 +4,7 @@ seed and the pass criteria; checked whole before anything runs, every error nami
     [campaign]
     name = "paper_robustness"        # results go to <out>/<name>/
     scenario = "../scenarios/paper_section5.toml"   # relative to this file
-    variant = "deadbeat"             # a run of hil.experiments.paper.VARIANTS
+    variant = "deadbeat"             # a run of `make demo` (hil.experiments.paper.DEMO_VARIANTS)
     samples = 1000                   # random draws (per grid point when a grid is given)
     seed = 1
 
@@ -174,7 +174,7 @@ def _bounds(source: Path, table: Any) -> tuple[Bound, ...]:
 
 def parse_campaign(doc: dict[str, Any], source: Path) -> Campaign:
     from hil.campaign.inputs import check_input_name   # the names the sample builder knows
-    from hil.experiments.paper import VARIANTS
+    from hil.experiments.paper import DEMO_VARIANTS as VARIANTS
 
     unknown = [k for k in doc if k not in ("campaign", "vary", "pass")]
     if unknown:

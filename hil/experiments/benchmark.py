@@ -117,6 +117,10 @@ def main() -> int:
           f"{100 * b.load:.2f} % of 1 Mbit/s")
     print(f"  bus measured on the run        {m['bus']['load_pct']:.2f} % "
           f"({m['bus']['frames']} frames)")
+    from hil.campaign.spec import CAMPAIGNS_DIR, load_campaign
+    from hil.campaign.throughput import throughput_lines
+    for line in throughput_lines(load_campaign(CAMPAIGNS_DIR / "paper_robustness.toml")):
+        print(f"  {line}")
     return 0
 
 

@@ -1,6 +1,11 @@
 """Figures of merit of a run, with exactly the meanings the paper task specifies (issue 3):
 force and velocity errors sampled at Ts, step overshoot and settling in samples of Ts, torque
-peaks and time in saturation, contact loss, and what the bus carried."""
+peaks and time in saturation, contact loss, and what the bus carried.
+
+Contact loss is the plant's: the time its contact constraint was open (lambda = 0), counted at
+every integration step (RunRecord.contact_open_s). The spring's reading once per joint cycle
+cannot see a lift-off between two samples, and off the surface it still reads the proof mass's
+own inertia and weight (issue 13: a 6 ms lift-off read 0.01-0.5 N at every sample)."""
 from __future__ import annotations
 
 from typing import Any
@@ -40,6 +45,14 @@ def step_response(t: np.ndarray, y: np.ndarray, step: tuple[float, ...]) -> dict
     return {"step_overshoot_pct": overshoot, "settle_samples": settle}
 
 
+def contact_lost_s(rec: RunRecord) -> float | None:
+    """Time out of contact over the run (s); None when the record did not measure it (a
+    metric that is None breaks its bound: unknown is not "never lost")."""
+    if rec.contact_open_s is None:
+        return None
+    return float(np.sum(rec.contact_open_s))
+
+
 def run_metrics(rec: RunRecord) -> dict[str, Any]:
     idx = _sampled(rec)
     t = rec.t[idx]
@@ -66,7 +79,7 @@ def run_metrics(rec: RunRecord) -> dict[str, Any]:
         "force": force,
         "velocity": velocity,
         "torque": torque,
-        "contact_lost_s": float(np.sum(rec.force_normal <= 0.0) * rec.joint_period),
+        "contact_lost_s": contact_lost_s(rec),
         "bus": {
             "frames": len(rec.frames),
             "e2e_errors": int(rec.bench_e2e_errors + rec.drive_e2e_errors),

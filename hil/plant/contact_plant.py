@@ -49,6 +49,9 @@ acts during it too (Coulomb friction on impact; none with ``gamma = 0``).  While
 position is projected exactly onto ``gap = 0`` by setting ``eta = -phi(p(q))`` (an exact,
 non-iterative projection; the mass-metric one would differ by O(m_s/m_arm) in a correction that
 is O(dt^2) anyway).
+The kernel counts the substeps with the contact open (``ContactPlant.open_steps``): contact
+lost is the constraint's state at every substep, not the spring's reading once per joint period
+(issue 13: a 6 ms lift-off read 0.01-0.5 N at every 1 ms sample, the proof mass's dynamics).
 
 Friction
 --------
@@ -518,13 +521,14 @@ _N_X = _N_STATE + len(_OUT_TERMS)
 
 @kernel
 def _substeps(p: Vec, kind: int, tau1: float, tau2: float, nsub: int, x: Vec, out: Vec,
-              active: bool) -> tuple[int, int, bool, float, float]:
+              active: bool) -> tuple[int, int, bool, float, float, int]:
     """``nsub`` substeps of the model (see the module docstring) from the state ``x[:6]`` =
     (q1, q2, qd1, qd2, eta, etad) with the contact flag ``active``.  Writes the end state into
     ``out[:6]`` and the output terms at it into ``out[6:]`` (_OUT_TERMS: tip position and
     velocity, normal, gap, proof-mass velocity; NaN normal where it is undefined) and returns
-    (status, substeps done, active, normal impulse, friction impulse of the last substep).  On
-    a status other than STEP_OK, ``out[:6]`` holds the state where it stopped."""
+    (status, substeps done, active, normal impulse, friction impulse of the last substep,
+    substeps with the contact open).  On a status other than STEP_OK, ``out[:6]`` holds the
+    state where it stopped."""
     c, gamma, veps, dt, sp = _unpack(p)
     ms = c.ms
     inv_ms = 1.0 / ms
@@ -532,6 +536,7 @@ def _substeps(p: Vec, kind: int, tau1: float, tau2: float, nsub: int, x: Vec, ou
     q1, q2, qd1, qd2, eta, etad = x[0], x[1], x[2], x[3], x[4], x[5]
     imp = fimp = 0.0
     status = STEP_OK
+    nopen = 0            # substeps with lambda = 0: contact is judged at every one, not sampled
     tip = _tip(c, q1, q2, kind, sp)
     i = 0
     while i < nsub:
@@ -583,6 +588,7 @@ def _substeps(p: Vec, kind: int, tau1: float, tau2: float, nsub: int, x: Vec, ou
         else:
             active = False
             imp = fimp = 0.0
+            nopen += 1
         q1 += dt * qd1
         q2 += dt * qd2
         eta += dt * etad
@@ -618,7 +624,7 @@ def _substeps(p: Vec, kind: int, tau1: float, tau2: float, nsub: int, x: Vec, ou
         out[12] = r.phi + eta
         out[13] = un * r.nx + ut * -r.ny
         out[14] = un * r.ny + ut * r.nx
-    return status, i, active, imp, fimp
+    return status, i, active, imp, fimp, nopen
 
 
 class ContactPlant:
@@ -700,6 +706,7 @@ class ContactPlant:
         self._active = active
         self._impulse = 0.0
         self._friction_impulse = 0.0
+        self._open_steps = 0
         self._last_duration = math.nan           # no duration validated yet (NaN equals nothing)
         self._last_nsub = 0
         self.imperfections.reset()
@@ -734,15 +741,26 @@ class ContactPlant:
             self._advance(t1, t2, n)
 
     def _advance(self, tau1: float, tau2: float, nsub: int) -> None:
-        status, done, active, imp, fimp = _substeps(self._p, self._kind, tau1, tau2, nsub,
-                                                    self._xa, self._xb, self._active)
+        status, done, active, imp, fimp, nopen = _substeps(self._p, self._kind, tau1, tau2,
+                                                           nsub, self._xa, self._xb,
+                                                           self._active)
         if status != STEP_OK:
             self._fail(status, done)            # the state is left as it was before this call
         self._xa, self._xb = self._xb, self._xa
         self._active = active
         self._impulse = imp
         self._friction_impulse = fimp
+        self._open_steps += nopen
         self._nsteps += nsub
+
+    @property
+    def open_steps(self) -> int:
+        """Integration steps since the last reset on which the contact was open (lambda = 0:
+        the proof mass off the surface or leaving it); a ``step`` call's are the difference.
+        Judged at every step, so a lift-off between two joint samples counts even when the
+        spring reads > 0 at both of them.  A running count, so a period integrated in several
+        ``step`` calls still adds up."""
+        return self._open_steps
 
     def _fail(self, status: int, done: int) -> None:
         t = self.time + done * self._dt

@@ -10,7 +10,7 @@ from hil.experiments.metrics import run_metrics
 TJ, TS = 1e-3, 1e-2
 
 
-def record(force, velocity, tau=None):
+def record(force, velocity, tau=None, contact_open=None):
     n = len(force)
     t = np.arange(n) * TJ
     return RunRecord(
@@ -20,7 +20,8 @@ def record(force, velocity, tau=None):
         force_desired=np.where(t >= 0.4, 20.0, 10.0), velocity_tangential=np.asarray(velocity, float),
         velocity_desired=np.where(t >= 1.0, 0.4, 0.2), contact_force=np.zeros(n),
         in_contact=np.ones(n, bool), tip=np.zeros((n, 2)), joint_period=TJ, task_period=TS,
-        torque_limit=500.0, frames=[], stop_reason="completed")
+        torque_limit=500.0, frames=[], stop_reason="completed",
+        contact_open_s=np.zeros(n) if contact_open is None else np.asarray(contact_open, float))
 
 
 def ideal(n=1500):
@@ -49,7 +50,16 @@ def test_rms_is_over_the_stated_window_at_ts():
     m = run_metrics(record(f, v))
     # three samples of error 10, 10, 5 N among the 140 samples 0.10, 0.11, ..., 1.49 s
     assert m["force"]["rms_error_N"] == pytest.approx(np.sqrt((100 + 100 + 25) / 140), rel=1e-9)
-    assert m["contact_lost_s"] == pytest.approx(0.1)
+    assert m["contact_lost_s"] == 0.0   # a reading of 0 N is not a lost contact: the plant's state is
+
+
+def test_contact_lost_is_the_plants_open_time_summed():
+    f, v = ideal()
+    open_s = np.zeros(len(f))
+    open_s[700:706] = 1e-3             # a 6 ms lift-off while the readings stay at the set-point
+    open_s[900] = 3e-4                 # and 0.3 ms inside one joint period
+    m = run_metrics(record(f, v, contact_open=open_s))
+    assert m["contact_lost_s"] == pytest.approx(6.3e-3, abs=1e-12)
 
 
 def test_overshoot_and_a_response_that_never_settles():

@@ -91,11 +91,13 @@ def test_compiled_kernel_is_bit_identical_to_its_python_execution(monkeypatch):
         rc = compiled(p, kind, t1, t2, nsub, x_c, out_c, act_c)
         rp = compiled.py_func(p, kind, t1, t2, nsub, x_p, out_p, act_p)
         assert rc[0] == rp[0] == cp.STEP_OK
-        assert rc[1:3] == rp[1:3] and _bits(np.array(rc[3:])) == _bits(np.array(rp[3:]))
+        assert rc[1:3] == rp[1:3] and rc[5] == rp[5]
+        assert _bits(np.array(rc[3:5])) == _bits(np.array(rp[3:5]))
         assert _bits(out_c) == _bits(out_p)
         x_c, out_c, x_p, out_p = out_c, x_c, out_p, x_p
         act_c, act_p = rc[2], rp[2]
-        _, _, active, imp, fimp = rc
+        _, _, active, imp, fimp, nopen = rc
+        assert 0 <= nopen <= nsub and (nopen > 0 or active)     # the last substep counts too
         if not active:
             seen["open"] += 1
         elif prev_open:
