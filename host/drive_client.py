@@ -48,6 +48,10 @@ NO_STORE = -1.0  # PARAM_RESPONSE.value of SAVE on a drive without a store
 NUMBERED = ("DRIVE_COMMAND", "PARAM_REQUEST", "TRACE_READ")
 LAST_NUMBER_PARAM = {"DRIVE_COMMAND": "drive_command_number", "TRACE_READ": "trace_read_number"}
 STALE_RESYNCS = 2  # resumptions after a STALE answer per request (another host, a restart)
+# A trace grant lasts one joint cycle (1 ms): a host that is descheduled between the PREPARE
+# and its TRACE_CONFIG / TRACE_TRIGGER (a loaded machine, a VM) gets STALE and sends both
+# again. Seen three times in a row on a loaded CI VM; each try costs two frames.
+GRANT_ATTEMPTS = 20
 
 CHECKS = ("check that the drive is powered and running on this bus (hdc-drive on the same "
           "channel, or the board's CAN wired with 120 ohm termination at 1 Mbit/s)")
@@ -405,7 +409,7 @@ class DriveClient:
         joint cycle fell between the two frames) sends both again."""
         self._sync_number("TRACE_READ")
         st: dict[str, float] = {}
-        for _ in range(STALE_RESYNCS + 1):
+        for _ in range(GRANT_ATTEMPTS):
             while not self._trace.empty():
                 self._trace.get_nowait()
             self.send("TRACE_READ", {"op": "PREPARE", "start": 0, "count": 1})

@@ -265,6 +265,7 @@ class Bench:
                 except EncodeError as e:
                     stop_reason = (f"plant left the protocol's range at t = {t:.3f} s (diverged?):"
                                    f" {e}")
+                    self._send(self._command(0))   # no readings to send: disarm the drive
                     drive_lost = True
                     break
                 # the emulated power stage keeps the last command over a lost frame
@@ -305,9 +306,13 @@ class Bench:
                 progress(i / n)
         if progress is not None:
             progress(1.0)
-        if not drive_lost:   # leave the drive disabled
+        if not drive_lost:   # leave the drive disabled (the command goes before the readings)
             self._cycle += 1
-            self._cycle_io(task.duration, 0)
+            try:
+                self._cycle_io(task.duration, 0)
+            except EncodeError as e:
+                stop_reason = ("plant left the protocol's range at the end of the task "
+                               f"(diverged?): {e}")
         return RunRecord(
             **rec.arrays(done), joint_period=self.tj, task_period=self.scenario.controller.Ts,
             torque_limit=self.scenario.controller.torque_saturation, frames=self.frames,

@@ -56,6 +56,19 @@ def _report(campaign, out: Path, elapsed_s: float | None = None) -> str:  # type
             + f"\nsummary: {md}, {js}")
 
 
+def _progress_lines():  # type: ignore[no-untyped-def]
+    """A line per tenth of the samples, for a log or a pipe (no terminal bar there)."""
+    import time
+    started, shown = time.monotonic(), [-1]
+
+    def show(done: int, todo: int) -> None:
+        tenth = 10 * done // todo
+        if tenth > shown[0]:
+            shown[0] = tenth
+            print(f"  {done}/{todo} samples done ({time.monotonic() - started:.0f} s)", flush=True)
+    return show
+
+
 def _run(args: argparse.Namespace) -> int:
     from hil.campaign.runner import run_campaign
     from hil.campaign.store import StoreError
@@ -64,8 +77,10 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{campaign.title}: {campaign.total_samples} samples on {where}; results in "
           f"{args.out / campaign.name}/results")
     try:
+        tty = sys.stdout.isatty()
         run = run_campaign(campaign, args.out, scheduler=args.scheduler, workers=args.workers,
-                           fresh=args.fresh, show_progress=sys.stdout.isatty())
+                           fresh=args.fresh, show_progress=tty,
+                           on_rows=None if tty else _progress_lines())
     except StoreError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2

@@ -58,16 +58,18 @@ def failed_row(campaign: Campaign, sample_id: int, error: str) -> dict[str, Any]
 def local_cluster(workers: int | None) -> LocalCluster:
     n = workers or len(os.sched_getaffinity(0))
     return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                        dashboard_address=None, silence_logs=logging.ERROR)
+                        dashboard_address=":0", silence_logs=logging.ERROR)
 
 
 def run_campaign(campaign: Campaign, out: Path, *, scheduler: str | None = None,
                  workers: int | None = None, fresh: bool = False, limit: int | None = None,
                  show_progress: bool = True,
-                 on_client: Callable[[Client], None] | None = None) -> CampaignRun:
+                 on_client: Callable[[Client], None] | None = None,
+                 on_rows: Callable[[int, int], None] | None = None) -> CampaignRun:
     """Run the samples not yet in `out`/<name>/results (at most `limit` of them).
-    `on_client` is called with the client once the samples are submitted (tests use it to
-    kill a worker mid-campaign)."""
+    show_progress: dask's progress bar (a terminal's); on_rows(done, todo) after each write
+    (a plain progress line for logs). `on_client` is called with the client once the samples
+    are submitted (tests use it to kill a worker mid-campaign)."""
     store = ResultStore(out / campaign.name, campaign, fresh=fresh)
     done = store.done_ids()
     todo = [i for i in range(campaign.total_samples) if i not in done]
@@ -92,6 +94,7 @@ def run_campaign(campaign: Campaign, out: Path, *, scheduler: str | None = None,
                                        kwargs={"notebook": False}, daemon=True)
                 bar.start()
             rows: list[dict[str, Any]] = []
+            written = 0
             last = time.monotonic()
             for fut in as_completed(futures):
                 sid = by_key[fut.key]
@@ -105,8 +108,13 @@ def run_campaign(campaign: Campaign, out: Path, *, scheduler: str | None = None,
                 fut.release()
                 if len(rows) >= FLUSH_ROWS or time.monotonic() - last > FLUSH_SECONDS:
                     store.write(rows)
+                    written += len(rows)
                     rows, last = [], time.monotonic()
+                    if on_rows is not None:
+                        on_rows(written, len(todo))
             store.write(rows)
+            if on_rows is not None and rows:
+                on_rows(written + len(rows), len(todo))
             if bar is not None:
                 bar.join(timeout=5.0)
         finally:
