@@ -96,23 +96,25 @@ def run_campaign(campaign: Campaign, out: Path, *, scheduler: str | None = None,
             rows: list[dict[str, Any]] = []
             written = 0
             last = time.monotonic()
-            for fut in as_completed(futures):
-                sid = by_key[fut.key]
-                if fut.status == "finished":
-                    row = fut.result()
-                else:   # the sample never returned: a KilledWorker or a lost task
-                    exc = fut.exception()
-                    row = failed_row(campaign, sid, f"{type(exc).__name__}: {exc}")
-                failed += row["status"] == "failed"
-                rows.append(row)
-                fut.release()
-                if len(rows) >= FLUSH_ROWS or time.monotonic() - last > FLUSH_SECONDS:
-                    store.write(rows)
-                    written += len(rows)
-                    rows, last = [], time.monotonic()
-                    if on_rows is not None:
-                        on_rows(written, len(todo))
-            store.write(rows)
+            try:
+                for fut in as_completed(futures):
+                    sid = by_key[fut.key]
+                    if fut.status == "finished":
+                        row = fut.result()
+                    else:   # the sample never returned: a KilledWorker or a lost task
+                        exc = fut.exception()
+                        row = failed_row(campaign, sid, f"{type(exc).__name__}: {exc}")
+                    failed += row["status"] == "failed"
+                    rows.append(row)
+                    fut.release()
+                    if len(rows) >= FLUSH_ROWS or time.monotonic() - last > FLUSH_SECONDS:
+                        store.write(rows)
+                        written += len(rows)
+                        rows, last = [], time.monotonic()
+                        if on_rows is not None:
+                            on_rows(written, len(todo))
+            finally:   # Ctrl-C included: what came in is kept
+                store.write(rows)
             if on_rows is not None and rows:
                 on_rows(written + len(rows), len(todo))
             if bar is not None:
