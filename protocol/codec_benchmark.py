@@ -32,7 +32,7 @@ from cantools.database.can import Database
 
 from protocol.codec import FrameRejected, Protocol, Received
 from protocol.dbc import COUNTER_RANGE, E2E_SIGNALS, e2e_config, load_database
-from protocol.e2e import E2EReceiver
+from protocol.e2e import CYCLE_MODULUS, CycleClock, E2EReceiver, cycle_fold
 from protocol.frame_layout import check_value
 
 # The frames of one 1 ms bench cycle (a task cycle: FORCE_MEAS, TASK_SETPOINT and DRIVE_STATUS
@@ -112,16 +112,23 @@ class CodecSpeed:
 
 
 class _CantoolsPath:
-    """The per-frame work of the cantools codec, for comparison only."""
+    """The per-frame work of the cantools codec, for comparison only. Cycle-bound frames carry
+    the cycle after the last SYNC (counter, carried cycle, the CRC's fold), as the codec's."""
 
     def __init__(self, db: Database) -> None:
         self.db = db
         self.counters = {m.name: 0 for m in db.messages}
+        self.configs = {m.name: e2e_config(m) for m in db.messages}
         self.data_ids = {m.name: e2e_config(m).data_ids for m in db.messages}
-        self.receivers = {m.name: E2EReceiver(e2e_config(m)) for m in db.messages}
+        self.clock = CycleClock()
+        self.receivers = {m.name: E2EReceiver(e2e_config(m), clock=self.clock)
+                          for m in db.messages}
 
     def encode(self, name: str, signals: dict[str, float | int]) -> can.Message:
         message = self.db.get_message_by_name(name)
+        cfg = self.configs[name]
+        carried = {"cycle": self.clock.cycle} if cfg.cycle_stamp_byte else {}
+        signals = {**signals, **carried}
         wanted = [s.name for s in message.signals if s.name not in E2E_SIGNALS]
         if [n for n in wanted if n not in signals] or [n for n in signals if n not in wanted]:
             raise AssertionError(f"{name}: wrong signals")
@@ -130,19 +137,24 @@ class _CantoolsPath:
             if signal.name not in E2E_SIGNALS:
                 values[signal.name] = check_value(message, signal, signals[signal.name])
         frame = bytearray(message.encode(values, strict=True))
-        counter = self.counters[name]
+        counter = self.clock.cycle & 0x0F if cfg.cycle_bound else self.counters[name]
+        fold = cycle_fold(self.clock.cycle) if cfg.cycle_bound else 0
         frame[1] = (frame[1] & 0xF0) | counter
-        payload = apply_profile2_crc(bytes(frame), self.data_ids[name][counter])
+        payload = apply_profile2_crc(bytes(frame), self.data_ids[name][counter] ^ fold)
         assert payload is not None
         self.counters[name] = (counter + 1) % COUNTER_RANGE
+        if name == "SYNC":      # the cycle master closed this cycle: the next one's frames
+            self.clock.cycle = (int(signals["cycle"]) + 1) % CYCLE_MODULUS
         return can.Message(arbitration_id=message.frame_id, data=bytes(payload),
                            dlc=len(payload), is_extended_id=False)
 
     def decode(self, msg: can.Message) -> Received:
         message = self.db.get_message_by_frame_id(msg.arbitration_id)
         data = bytes(msg.data)[:msg.dlc]
+        cfg = self.configs[message.name]
+        fold = cycle_fold(self.clock.cycle) if cfg.cycle_bound else 0
         if len(data) != message.length or not check_profile2_crc(
-                data, self.data_ids[message.name][data[1] & 0x0F]):
+                data, self.data_ids[message.name][data[1] & 0x0F] ^ fold):
             raise FrameRejected(message.name, None, "bad frame")
         status = self.receivers[message.name].check(data)
         if not status.usable:
@@ -153,6 +165,8 @@ class _CantoolsPath:
                 continue
             assert isinstance(value, (int, float)) and math.isfinite(value)
             signals[key] = value
+        if message.name == "TORQUE_CMD":    # cycle k answered: the frames of k + 1 are next
+            self.clock.cycle = (int(signals["cycle"]) + 1) % CYCLE_MODULUS
         return Received(message.name, signals, data[1] & 0x0F, status)
 
 
@@ -203,7 +217,10 @@ def codec_speed(cycles: int = 2000, repeats: int = 5,
     them), best of `repeats`; about 2 s."""
     db = load_database()
     names = tuple(name for name, _ in frames)
-    plan = [(name, values) for _ in range(cycles) for name, values in frames]
+    # cycle after cycle: SYNC and TORQUE_CMD carry the cycle's number, and the cycle-bound
+    # frames the one the codec's clock follows from them
+    plan = [(name, {**values, "cycle": k % CYCLE_MODULUS} if "cycle" in values else values)
+            for k in range(cycles) for name, values in frames]
     short_plan = plan[:max(1, cycles // 5) * len(frames)]
 
     def positional() -> Encoding:

@@ -55,6 +55,9 @@ class EncodeError(ProtocolError, ValueError):
 
 # Widest `sequence` signal of a request stream (HDC_E2E_P02_MAX_SEQUENCE_BITS).
 MAX_SEQUENCE_BITS = 16
+# Cycle-bound streams (HDC_E2E_P02_MAX_CYCLE_LATE): the widest lateness window of one that
+# carries its cycle in the frame; without it the window is the counter's 16 values.
+MAX_CYCLE_LATE = 1000
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,15 @@ class E2EConfig:
     max_delta_sequence: int = 0
     # cyclic streams: the E2E state machine (SM_ATTRIBUTES order); all 0: none
     state_machine: tuple[int, ...] = (0, 0, 0, 0, 0, 0, 0)
+    # cycle-bound streams (E2E_CycleBound): the frame's freshness is its joint cycle n (counter
+    # n mod 16, the CRC's data ID XOR (n / 16) mod 250); accepted from cycle_late cycles behind
+    # to cycle_ahead cycles ahead of the receiver's cycle, and only if newer than the last
+    # accepted. cycle_stamp_byte: where n itself starts in the frame (the 16-bit `cycle`
+    # signal), 0 when it is not sent (the receiver takes the n its counter names in the window)
+    cycle_bound: bool = False
+    cycle_ahead: int = 0
+    cycle_late: int = 0
+    cycle_stamp_byte: int = 0
 
 
 # The AUTOSAR E2E state machine parameters of a message, in hdc_e2e_sm_config_t order.
@@ -133,9 +145,38 @@ def e2e_config(message: DbcMessage) -> E2EConfig:
         raise ProtocolError(f"{message.name}: E2E_MaxDeltaSequence {window} is not below half "
                             f"the request number space (2^{bits + 4} / 2): an older frame could "
                             "pass for a newer one")
+    bound, ahead, late = (optional(n) for n in ("E2E_CycleBound", "E2E_MaxCycleAhead",
+                                                "E2E_MaxCycleLate"))
+    stamp = _cycle_stamp(message) if bound else 0
+    if bound and sequence is not None:
+        raise ProtocolError(f"{message.name}: a request stream (sequence signal) cannot also be "
+                            "cycle-bound (E2E_CycleBound)")
+    if not bound and (ahead or late):
+        raise ProtocolError(f"{message.name}: E2E_MaxCycleAhead/Late without E2E_CycleBound 1")
+    if bound and not (0 <= ahead <= 15 and 0 <= late <= (MAX_CYCLE_LATE if stamp else 15 - ahead)):
+        raise ProtocolError(f"{message.name}: cycle window {late} behind .. {ahead} ahead: at "
+                            f"most 15 ahead, and {'at most ' + str(MAX_CYCLE_LATE) if stamp else '16 cycles in all (the counter tells no more)'} behind")
     return E2EConfig(data_ids=data_ids, length=message.length, max_delta_counter=max_delta,
                      sequence_bits=bits, max_delta_sequence=window,
-                     state_machine=tuple(optional(n) for n in SM_ATTRIBUTES))
+                     state_machine=tuple(optional(n) for n in SM_ATTRIBUTES),
+                     cycle_bound=bool(bound), cycle_ahead=ahead, cycle_late=late,
+                     cycle_stamp_byte=stamp)
+
+
+def _cycle_stamp(message: DbcMessage) -> int:
+    """The byte where a cycle-bound message's `cycle` signal (its joint cycle, 16 bits,
+    little-endian, byte-aligned, 0 .. SYNC_MODULUS - 1) starts; 0 when it has none."""
+    stamp = next((s for s in message.signals if s.name == "cycle"), None)
+    if stamp is None:
+        return 0
+    if (stamp.length != 16 or stamp.start % 8 or stamp.byte_order != "little_endian"
+            or stamp.is_signed or stamp.is_float or stamp.scale != 1 or stamp.offset != 0
+            or stamp.minimum != 0 or stamp.maximum != SYNC_MODULUS - 1
+            or not 2 <= stamp.start // 8 <= message.length - 2):
+        raise ProtocolError(f"{message.name}: the cycle signal of a cycle-bound frame must be a "
+                            f"plain unsigned 16-bit little-endian integer 0..{SYNC_MODULUS - 1} "
+                            "on whole bytes after the E2E header")
+    return stamp.start // 8
 
 
 def choices(message: str, signal: str) -> dict[int, str]:

@@ -6,6 +6,12 @@ reflected) over bytes 1..DLC-1 of the frame and then the data ID of the frame's 
 table-driven (one 256-entry table built at import): one lookup per byte instead of crccheck's
 bit loop, which was most of the host's time per frame. tests/protocol/test_fast_codec.py checks
 it against cantools.autosar.end_to_end.compute_profile2_crc for every length and data ID.
+
+Two kinds of stream hold more than the 4-bit counter can (protocol/README.md): request streams
+(a request number, its epoch XORed into the data ID) and cycle-bound streams, whose frames
+carry their joint cycle n: the counter is n mod 16 and the data ID is XORed with the cycle's
+epoch (n // 16) mod 250 (`cycle_fold`). A node's cycle-bound senders and receivers share one
+`CycleClock`: the cycle whose frames it sends and expects now.
 """
 from __future__ import annotations
 
@@ -14,7 +20,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from enum import IntEnum
 
-from protocol.dbc import COUNTER_RANGE, E2EConfig, EncodeError
+from protocol.dbc import COUNTER_RANGE, SYNC_MODULUS, E2EConfig, EncodeError
 
 CRC8H2F_POLYNOMIAL = 0x2F
 
@@ -103,15 +109,52 @@ def request_epoch_xor(config: E2EConfig, number: int) -> int:
     return ((number % (1 << REQUEST_NUMBER_BITS)) >> (config.sequence_bits + 4)) & 0xFF
 
 
+# Cycle-bound streams (firmware/protocol/e2e_p02.h): the joint cycle n counts modulo the SYNC
+# count's 60000; its epoch n // 16 (0 .. 3749) is folded into the data ID modulo 250, a
+# divisor of 3750, so the fold repeats every 4000 cycles, across the count's wrap too.
+CYCLE_MODULUS = SYNC_MODULUS
+CYCLE_EPOCHS = 250
+_HALF = CYCLE_MODULUS // 2
+
+
+def cycle_fold(cycle: int) -> int:
+    """The data ID XOR of a cycle-bound frame of joint cycle `cycle`: (cycle // 16) mod 250;
+    0 for cycles 0..15, so those frames carry the plain profile-2 CRC."""
+    return (cycle >> 4) % CYCLE_EPOCHS
+
+
+def cycle_offset(cycle: int, reference: int) -> int:
+    """cycle - reference on the 60000-cycle count, in (-30000, 30000]."""
+    d = (cycle - reference) % CYCLE_MODULUS
+    return d - CYCLE_MODULUS if d > _HALF else d
+
+
+@dataclass
+class CycleClock:
+    """The joint cycle whose cycle-bound frames a node sends and expects now (0 ..
+    CYCLE_MODULUS - 1); one per node, shared by its senders and receivers."""
+
+    cycle: int = 0
+
+    def set(self, cycle: int) -> None:
+        if isinstance(cycle, bool) or not isinstance(cycle, int) \
+                or not 0 <= cycle < CYCLE_MODULUS:
+            raise EncodeError(f"a joint cycle is a whole number in 0..{CYCLE_MODULUS - 1}, "
+                              f"got {cycle!r}")
+        self.cycle = cycle
+
+
 @dataclass
 class E2ESender:
-    """Sender state of one message: the counter the next frame carries."""
+    """Sender state of one message: the counter the next frame carries (a cycle-bound
+    message: the clock's cycle)."""
 
     config: E2EConfig
     counter: int = 0
     # request streams: the low byte of the next frame's epoch (its request number's bits
     # above the wire's), XORed into the data ID; 0 is the plain profile-2 CRC
     id_xor: int = 0
+    clock: CycleClock = field(default_factory=CycleClock)
 
     def request_number(self, number: int) -> int:
         """Set up the next frame for the full request number `number`: its counter and epoch;
@@ -125,13 +168,23 @@ class E2ESender:
         return (number >> 4) & ((1 << bits) - 1)
 
     def protect(self, payload: bytes) -> bytes:
-        """Write the counter into byte 1 and the profile-2 CRC into byte 0."""
-        if len(payload) != self.config.length:
+        """Write the counter into byte 1 and the profile-2 CRC into byte 0; a cycle-bound
+        message takes the clock's cycle n: counter n mod 16, n itself where the frame carries
+        it, the CRC with n's epoch."""
+        config = self.config
+        if len(payload) != config.length:
             raise EncodeError(f"payload has {len(payload)} bytes, the frame has "
-                              f"{self.config.length}")
+                              f"{config.length}")
         frame = bytearray(payload)
+        if config.cycle_bound:
+            n = self.clock.cycle
+            frame[1] = (frame[1] & 0xF0) | (n & 0x0F)
+            if config.cycle_stamp_byte:
+                frame[config.cycle_stamp_byte:config.cycle_stamp_byte + 2] = n.to_bytes(2, "little")
+            frame[0] = profile2_crc(frame[1:], config.data_ids[n & 0x0F] ^ cycle_fold(n))
+            return bytes(frame)
         frame[1] = (frame[1] & 0xF0) | self.counter
-        frame[0] = profile2_crc(frame[1:], self.config.data_ids[self.counter] ^ self.id_xor)
+        frame[0] = profile2_crc(frame[1:], config.data_ids[self.counter] ^ self.id_xor)
         self.counter = (self.counter + 1) % COUNTER_RANGE
         return bytes(frame)
 
@@ -143,7 +196,7 @@ class E2EReceiver:
     config: E2EConfig
     synced: bool = False
     last_counter: int = 0
-    last_request: int = 0  # request streams: number of the last accepted frame
+    last_request: int = 0  # request streams: number of the last accepted frame; cycle-bound: its cycle
     last_status: E2EStatus = E2EStatus.NO_NEW_DATA
     error_count: int = 0
     lost_count: int = 0
@@ -159,8 +212,12 @@ class E2EReceiver:
     def no_new_data(self) -> E2EStatus:
         return self._record(E2EStatus.NO_NEW_DATA)
 
+    clock: CycleClock = field(default_factory=CycleClock)
+
     def check(self, payload: bytes) -> E2EStatus:
         config = self.config
+        if config.cycle_bound:
+            return self.check_cycle(payload, self.clock.cycle)
         if len(payload) != config.length:
             return self._record(_BAD_LENGTH)
         counter = payload[1] & 0x0F
@@ -218,6 +275,51 @@ class E2EReceiver:
             return self._record(E2EStatus.OK)
         self.lost_count += delta - 1
         return self._record(E2EStatus.OK_SOME_LOST)
+
+    def check_cycle(self, payload: bytes, cycle: int) -> E2EStatus:
+        """A frame of a cycle-bound stream (hdc_e2e_p02_check_cycle), `cycle` the receiver's
+        cycle r (which must not go back). The frame's cycle n is the one it carries, or the n
+        its counter names in the window r - cycle_late .. r + cycle_ahead; its CRC must hold
+        with n's epoch. In the window and newer than the last accepted frame: OK (INITIAL the
+        first); the same n: REPEATED; older, or out of the window with a CRC that holds for n or
+        for n - 16 (a late frame, a replay from 16 cycles back): WRONG_SEQUENCE; else
+        WRONG_CRC. Nothing but an accepted frame moves the reference."""
+        config = self.config
+        if not config.cycle_bound or isinstance(cycle, bool) or not 0 <= cycle < CYCLE_MODULUS:
+            return self._record(E2EStatus.BAD_ARGUMENT)
+        if len(payload) != config.length:
+            return self._record(_BAD_LENGTH)
+        counter = payload[1] & 0x0F
+        data_id = config.data_ids[counter]
+        ahead, late, at = config.cycle_ahead, config.cycle_late, config.cycle_stamp_byte
+        if at:
+            n = payload[at] | payload[at + 1] << 8
+            if n >= CYCLE_MODULUS or n & 0x0F != counter \
+                    or not check_profile2_crc(payload, data_id ^ cycle_fold(n)):
+                return self._record(_WRONG_CRC)
+            offset = cycle_offset(n, cycle)
+            if not -late <= offset <= ahead:
+                return self._record(_WRONG_SEQUENCE)
+        else:
+            base = (cycle - late) % CYCLE_MODULUS
+            step = (counter - base) & 0x0F
+            n = (base + step) % CYCLE_MODULUS
+            older = (n - COUNTER_RANGE) % CYCLE_MODULUS
+            if step > late + ahead or not check_profile2_crc(payload, data_id ^ cycle_fold(n)):
+                stale = check_profile2_crc(payload, data_id ^ cycle_fold(older)) or (
+                    step > late + ahead and check_profile2_crc(payload, data_id ^ cycle_fold(n)))
+                return self._record(_WRONG_SEQUENCE if stale else _WRONG_CRC)
+            offset = step - late
+        if self.synced:
+            last = cycle_offset(self.last_request, cycle)
+            # beyond the window ahead: accepted before the count moved on by half a wrap
+            if last <= ahead and offset <= last:
+                return self._record(_REPEATED if offset == last else _WRONG_SEQUENCE)
+            status = _OK
+        else:
+            self.synced, status = True, _INITIAL
+        self.last_request, self.last_counter = n, counter
+        return self._record(status)
 
 
 class E2EState(IntEnum):

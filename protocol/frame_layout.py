@@ -33,8 +33,9 @@ from cantools.database.conversion import (BaseConversion, IdentityConversion,
                                           LinearConversion, LinearIntegerConversion,
                                           NamedSignalConversion)
 
-from protocol.dbc import COUNTER_RANGE, E2E_SIGNALS, EncodeError, ProtocolError
-from protocol.e2e import CRC8H2F_TABLE, E2ESender
+from protocol.dbc import (COUNTER_RANGE, E2E_SIGNALS, E2EConfig, EncodeError, ProtocolError,
+                          e2e_config)
+from protocol.e2e import CRC8H2F_TABLE, CYCLE_EPOCHS, E2ESender
 
 SignalValue = float | int
 
@@ -90,8 +91,10 @@ def check_value(message: DbcMessage, signal: Signal, value: object) -> SignalVal
 class FrameEncoder:
     """The encoder of one message for one E2E sender: `encoder(*values)` -> protected frame.
 
-    Values are positional, in `signal_names` order (DBC order, without crc and counter); the
-    checks and errors are those of Protocol.encode. `__call__` is generated per message."""
+    Values are positional, in `signal_names` order (DBC order, without crc and counter, and
+    without the `cycle` of a cycle-bound frame that carries it: the sender's clock sets it, as
+    it sets the counter); the checks and errors are those of Protocol.encode. `__call__` is
+    generated per message."""
 
     __slots__ = ("sender",)
     layout: ClassVar[FrameLayout]
@@ -107,7 +110,7 @@ class FrameEncoder:
     def _check(self, index: int, value: object) -> SignalValue:
         """The slow path of the generated code: full check, then a plain int or float."""
         layout = self.layout
-        checked = check_value(layout.message, layout.signals[index], value)
+        checked = check_value(layout.message, layout.encode_signals[index], value)
         if type(checked) is not int and type(checked) is not float:
             checked = float(checked) if isinstance(checked, float) else int(checked)
         if index in layout.whole_raw:
@@ -121,7 +124,7 @@ class FrameEncoder:
                            f"{len(names)}: {names} (crc and counter are set here)")
 
     def _overflow(self, index: int, value: object) -> EncodeError:
-        signal = self.layout.signals[index]
+        signal = self.layout.encode_signals[index]
         return EncodeError(f"signal {signal.name!r} of {self.layout.name} = {value!r} does not "
                            f"fit in its {signal.length} bits: its range in hdc.dbc is wider "
                            "than the signal; fix the DBC")
@@ -140,8 +143,13 @@ class FrameLayout:
         self.signal_names: tuple[str, ...] = tuple(s.name for s in self.signals)
         self.index: Mapping[str, int] = MappingProxyType(
             {n: i for i, n in enumerate(self.signal_names)})
-        # signals whose raw value is the value itself, an int (scale 1, offset 0, not float)
-        self.whole_raw = frozenset(i for i, s in enumerate(self.signals) if not s.is_float
+        self.e2e: E2EConfig = e2e_config(message)
+        # what an encoder takes: all but the cycle a cycle-bound frame carries (the clock's)
+        self.encode_signals: tuple[Signal, ...] = tuple(
+            s for s in self.signals if not (self.e2e.cycle_stamp_byte and s.name == "cycle"))
+        encode_names = tuple(s.name for s in self.encode_signals)
+        # encoder signals whose raw value is the value itself, an int (scale 1, offset 0)
+        self.whole_raw = frozenset(i for i, s in enumerate(self.encode_signals) if not s.is_float
                                    and isinstance(_plain(s.conversion, s), IdentityConversion))
         _refuse_unsupported(message, self.signals)
         namespace: dict[str, object] = {
@@ -149,7 +157,7 @@ class FrameLayout:
             "_from_bytes": int.from_bytes,
             "_isfinite": math.isfinite, "_NonFinite": NonFiniteValue, "round": round,
             "_MISSING": _MISSING}
-        self.encode_source = _encoder_source(message, self.signals, namespace)
+        self.encode_source = _encoder_source(message, self.encode_signals, namespace, self.e2e)
         self.decode_source = _decoder_source(message, self.signals, namespace)
         exec(compile(self.encode_source + self.decode_source,  # noqa: S102 -- numbers only
                      f"<hdc.dbc {self.name}>", "exec"), namespace)
@@ -158,7 +166,8 @@ class FrameLayout:
         self.encoder_class: type[FrameEncoder] = type(
             f"{self.name}Encoder", (FrameEncoder,),
             {"__slots__": (), "__call__": namespace["encode"], "layout": self,
-             "signal_names": self.signal_names, "index": self.index})
+             "signal_names": encode_names,
+             "index": MappingProxyType({n: i for i, n in enumerate(encode_names)})})
 
     def __repr__(self) -> str:
         return f"FrameLayout({self.name}, 0x{self.frame_id:03X}, {list(self.signal_names)})"
@@ -221,7 +230,7 @@ def _raw_limits(signal: Signal) -> tuple[int, int]:
 
 
 def _encoder_source(message: DbcMessage, signals: tuple[Signal, ...],
-                    namespace: dict[str, object]) -> str:
+                    namespace: dict[str, object], e2e: E2EConfig) -> str:
     n = len(signals)
     # Positional parameters defaulting to a marker: a wrong count is an EncodeError, and no
     # *values tuple is built and unpacked per frame.
@@ -275,9 +284,18 @@ def _encoder_source(message: DbcMessage, signals: tuple[Signal, ...],
         else:
             big.append(f"{r} << {8 * message.length - _network_bit(s) - s.length}")
     # 3. alive counter and profile-2 CRC (bytes 1..DLC-1, then the data ID), as E2ESender;
-    # the CRC unrolled over the frame's known length
-    lines += ["    sender = self.sender", "    counter = sender.counter",
-              f"    word = {' | '.join(little)}"]
+    # the CRC unrolled over the frame's known length. A cycle-bound frame takes its clock's
+    # cycle n: counter n mod 16, n itself where the frame carries it, n's epoch in the data ID
+    lines.append("    sender = self.sender")
+    if e2e.cycle_bound:
+        lines += ["    cycle = sender.clock.cycle", "    counter = cycle & 15"]
+        if e2e.cycle_stamp_byte:
+            little.append(f"cycle << {8 * e2e.cycle_stamp_byte - 8}")
+        id_xor = f"(cycle >> 4) % {CYCLE_EPOCHS}"
+    else:
+        lines.append("    counter = sender.counter")
+        id_xor = "sender.id_xor"
+    lines.append(f"    word = {' | '.join(little)}")
     if big:
         lines.append(f"    word |= _from_bytes(({' | '.join(big)}).to_bytes({message.length}, "
                      "'big'), 'little') >> 8")
@@ -288,12 +306,12 @@ def _encoder_source(message: DbcMessage, signals: tuple[Signal, ...],
         f"    body = word.to_bytes({message.length - 1}, 'little')",
         "    t = _TABLE",
         f"    crc = {crc}",
-        f"    sender.counter = (counter + 1) % {COUNTER_RANGE}",
+        *([] if e2e.cycle_bound else [f"    sender.counter = (counter + 1) % {COUNTER_RANGE}"]),
         # python-can's positional order (timestamp, arbitration_id, is_extended_id,
         # is_remote_frame, is_error_frame, channel, dlc, data) costs half the keyword call;
         # test_fast_codec checks every field of the frames.
         f"    return _Message(0.0, {message.frame_id}, False, False, False, None, "
-        f"{message.length}, _LAST_STEP[crc ^ sender.config.data_ids[counter] ^ sender.id_xor] + body)",
+        f"{message.length}, _LAST_STEP[crc ^ sender.config.data_ids[counter] ^ {id_xor}] + body)",
     ]
     return "\n".join(lines) + "\n\n"
 

@@ -31,13 +31,22 @@ def _data_ids(m: Message) -> str:
     return f"0x{ids[0]:02X}..0x{ids[-1]:02X}" if contiguous else ",".join(f"0x{d:02X}" for d in ids)
 
 
+def _freshness(m: Message) -> str:
+    """The counter window, or for a cycle-bound frame its cycle window (E2E_CycleBound)."""
+    cfg = e2e_config(m)
+    if not cfg.cycle_bound:
+        return str(cfg.max_delta_counter)
+    return f"cycle -{cfg.cycle_late}..+{cfg.cycle_ahead}" if cfg.cycle_late \
+        else f"cycle 0..+{cfg.cycle_ahead}"
+
+
 def overview(db: Database) -> str:
     lines = ["| ID | Name | Sender | Receivers | DLC | Period | E2E data IDs | Max delta counter |",
              "|---|---|---|---|---|---|---|---|"]
     for m in sorted(db.messages, key=lambda m: m.frame_id):
         lines.append(f"| 0x{m.frame_id:03X} | {m.name} | {', '.join(m.senders)} | "
                      f"{', '.join(sorted(m.receivers))} | {m.length} | {_period(m)} | "
-                     f"{_data_ids(m)} | {e2e_config(m).max_delta_counter} |")
+                     f"{_data_ids(m)} | {_freshness(m)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -16,10 +16,17 @@ cantools options and why:
   --use-round              encode rounds to the nearest raw value like cantools' Python encoder
                            (the default truncates), so host and drive produce the same bytes
 
-The one fix applied to cantools' output: its file headers carry the generation time
-(time.ctime()), and there is no option to leave it out, so the time is replaced by the name of
-the source file. That makes regeneration byte-identical, which tests/protocol checks. No other
-change is made: the generated code compiles warning-free with the project's flags as it is.
+Fixes applied to cantools' output (each one checked to apply, so a changed cantools template
+fails here instead of slipping through):
+  - its file headers carry the generation time (time.ctime()), and there is no option to leave
+    it out, so the time is replaced by the name of the source file. That makes regeneration
+    byte-identical, which tests/protocol checks.
+  - MISRA C:2012 (tools/misra, the gate in CI), with no change to the compiled behaviour: the
+    unused results of memset/memcpy are cast to void (rule 17.7), the sign bit masks
+    (1u << n) are shifted as uint32_t (rule 12.2: 1u is essentially an 8-bit type) and the
+    double compared with 0.0, not the integer 0 (rule 10.4). What remains of cantools' template
+    is a documented deviation in tools/misra/deviations.toml.
+The generated code compiles warning-free with the project's flags.
 """
 from __future__ import annotations
 
@@ -54,13 +61,33 @@ def _strip_date(text: str, name: str) -> str:
     return fixed
 
 
+# MISRA fixes of the cantools source (see the module docstring): (pattern, replacement).
+_MISRA_FIXES = (
+    (re.compile(r"^(\s+)(memset|memcpy)\(", re.M), r"\1(void)\2("),          # rule 17.7
+    (re.compile(r"\(1u << (\d+)\)"), r"((uint32_t)1u << \1)"),              # rule 12.2
+    (re.compile(r"^(\s+if \(value) < 0\) \{$", re.M), r"\1 < 0.0) {"),      # rule 10.4
+)
+
+
+def _misra_fixes(text: str, name: str) -> str:
+    for pattern, replacement in _MISRA_FIXES:
+        text, n = pattern.subn(replacement, text)
+        if n == 0:
+            raise RuntimeError(f"{name}: the MISRA fix {pattern.pattern!r} no longer applies; the "
+                               "cantools template changed, so update _MISRA_FIXES in "
+                               "protocol/generate_c.py")
+    return text
+
+
 def _run_cantools(dbc: Path, out: Path) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "cantools", "generate_c_source", *CANTOOLS_OPTIONS,
                         "-o", tmp, str(dbc)], check=True, stdout=subprocess.DEVNULL)
         for name in (f"{DATABASE_NAME}.h", f"{DATABASE_NAME}.c"):
-            text = (Path(tmp) / name).read_text()
-            (out / name).write_text(_strip_date(text, name))
+            text = _strip_date((Path(tmp) / name).read_text(), name)
+            if name.endswith(".c"):
+                text = _misra_fixes(text, name)
+            (out / name).write_text(text)
 
 
 _E2E_H = """\
@@ -74,7 +101,7 @@ _E2E_H = """\
 #include "e2e_p02.h"
 
 /* The frame IDs again, as an enum so that cffi sees them (it sees no macros). */
-typedef enum hdc_can_frame_id {{
+typedef enum {{
 {ids}
 }} hdc_can_frame_id_t;
 
@@ -95,13 +122,12 @@ typedef struct entry {{
     hdc_e2e_p02_config_t config;
 }} entry_t;
 
-/* Read-only configuration (flash on the target), sorted by frame ID. */
-static const entry_t ENTRIES[HDC_CAN_E2E_FRAME_COUNT] = {{
-{entries}
-}};
-
 const hdc_e2e_p02_config_t *hdc_can_e2e_config(uint32_t frame_id)
 {{
+    /* Read-only configuration (flash on the target), sorted by frame ID. */
+    static const entry_t ENTRIES[HDC_CAN_E2E_FRAME_COUNT] = {{
+{entries}
+    }};
     size_t i;
     for (i = 0u; i < (size_t)HDC_CAN_E2E_FRAME_COUNT; ++i) {{
         if (ENTRIES[i].frame_id == frame_id) {{
@@ -123,13 +149,17 @@ def _e2e_sources(dbc: Path) -> tuple[str, str]:
                         for half in (cfg.data_ids[:8], cfg.data_ids[8:]))
         bits, window = cfg.sequence_bits, cfg.max_delta_sequence
         sm = ", ".join(f"{v}u" for v in cfg.state_machine)
-        entries.append(f"    /* {m.name}: data IDs, length, max delta counter, sequence bits, "
-                       f"max delta sequence,\n       state machine (window, min ok / max error "
-                       f"init, valid, invalid) */\n"
-                       f"    {{0x{m.frame_id:03X}u, {{{{{ids_a},\n"
-                       f"               {ids_b}}},\n"
-                       f"              {cfg.length}u, {cfg.max_delta_counter}u, {bits}u, "
-                       f"{window}u, {{{sm}}}}}}}")
+        cycle = (f"{int(cfg.cycle_bound)}u, {cfg.cycle_ahead}u, {cfg.cycle_late}u, "
+                 f"{cfg.cycle_stamp_byte}u")
+        entries.append(f"        /* {m.name}: data IDs, length, max delta counter, sequence bits, "
+                       f"max delta sequence,\n           state machine (window, min ok / max "
+                       f"error init, valid, invalid),\n           cycle-bound, cycles ahead, "
+                       f"cycles late, cycle stamp byte */\n"
+                       f"        {{0x{m.frame_id:03X}u, {{{{{ids_a},\n"
+                       f"                   {ids_b}}},\n"
+                       f"                  {cfg.length}u, {cfg.max_delta_counter}u, {bits}u, "
+                       f"{window}u, {{{sm}}},\n"
+                       f"                  {cycle}}}}}")
     return (_E2E_H.format(ids=ids, count=len(messages)),
             _E2E_C.format(entries=",\n".join(entries)))
 

@@ -6,6 +6,15 @@
 #include "param_store.h"
 
 #define ALL_JOINTS 0x03U
+
+/* The cycle-bound check's count is the SYNC count (a negative array size if they part). */
+typedef char hdc_drive_cycle_count_check[((uint32_t)HDC_SYNC_CYCLE_MODULUS
+                                          == (uint32_t)HDC_E2E_P02_CYCLE_MODULUS) ? 1 : -1];
+
+/* A SYNC up to this many cycles behind the last is a replay or a late copy, not a jump ahead:
+ * the horizon of the cycle-bound frames' CRC fold (16 x 250 cycles, 4 s), within which the
+ * protocol tells a cycle from an older one. */
+#define SYNC_BEHIND_WINDOW (16UL * (uint32_t)HDC_E2E_P02_CYCLE_EPOCHS)
 #define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 #define PARAM_NO_STORE (-1.0f) /* PARAM_RESPONSE.value of a SAVE without a store */
 
@@ -80,6 +89,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
         drive->meas.q[i] = HDC_R(0.0);
         drive->meas.qd[i] = HDC_R(0.0);
         drive->last_cmd.tau[i] = HDC_R(0.0);
+        drive->meas_cycle[i] = 0U;
     }
     for (i = 0U; i < (unsigned)HDC_MAX_TASK_DIM; ++i) {
         drive->meas.force[i] = HDC_R(0.0);
@@ -96,6 +106,8 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->setpoint_age = 0xFFFFU;
     drive->cycle = 0U;
     drive->cycle_known = false;
+    drive->rx_cycle = 0U;
+    drive->force_cycle = 0U;
     drive->meas_missing_run = 0xFFFFU;
     drive->sync_missing_run = 0U;
     drive->start_requested = false;
@@ -288,7 +300,8 @@ static uint16_t stream_fault(hdc_drive_rx_stream stream)
  * result also feeds its state machine (DBC E2E_WindowSize ...): a stream that turns INVALID
  * (too many corrupted frames in the window, even if never enough in a row to go stale) is
  * a lost stream for an armed or running drive. */
-static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
+static hdc_e2e_status_t check_stream(hdc_drive *drive, hdc_drive_rx_stream stream,
+                                     const hdc_can_frame *frame)
 {
     const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(frame->id);
     const hdc_e2e_status_t st = hdc_e2e_p02_check(e2e, &drive->rx[stream], frame->data,
@@ -298,11 +311,72 @@ static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_f
         && (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING)) {
         enter_fault(drive, stream_fault(stream));
     }
-    if (!hdc_e2e_status_usable(st)) {
+    return st;
+}
+
+static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
+{
+    if (!hdc_e2e_status_usable(check_stream(drive, stream, frame))) {
         drive->e2e_errors = sat_inc32(drive->e2e_errors);
         return false;
     }
     return true;
+}
+
+/* E2E check of a cycle-bound stream (DBC E2E_CycleBound): the frame must be of a cycle in the
+ * window around the one being collected (rx_cycle) and newer than the last accepted of its
+ * stream, its epoch in the CRC (hdc_e2e_p02_check_cycle). Before the drive knows the cycle (no
+ * SYNC yet as a follower) such a frame cannot be judged: it is ignored, neither used nor
+ * counted. *cycle: the frame's cycle when it is accepted. */
+static bool accept_cycle(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame,
+                         uint16_t *cycle)
+{
+    const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(frame->id);
+    hdc_e2e_status_t st;
+    if (!drive->cycle_known) {
+        return false;
+    }
+    st = hdc_e2e_p02_check_cycle(e2e, &drive->rx[stream], frame->data, frame->dlc,
+                                 drive->rx_cycle);
+    if (e2e != 0 && e2e->sm.window_size != 0U
+        && hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID
+        && (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING)) {
+        enter_fault(drive, stream_fault(stream));
+    }
+    if (!hdc_e2e_status_usable(st)) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors);
+        return false;
+    }
+    *cycle = (uint16_t)drive->rx[stream].last_request; /* < 60000 */
+    return true;
+}
+
+/* The joint measurements are complete for the cycle being closed (drive->cycle): both came,
+ * and both are of this cycle (a frame accepted ahead, for a later one, is not). */
+static bool joints_of_cycle(const hdc_drive *drive)
+{
+    return drive->joint_fresh == ALL_JOINTS && drive->meas_cycle[0] == drive->cycle
+           && drive->meas_cycle[1] == drive->cycle;
+}
+
+/* A force frame heard since the last cycle closed is fresh for this one (drive->cycle) only if
+ * it is this cycle's. One of a cycle whose SYNC was lost is as old as its cycle; one of a
+ * later cycle is not used. `gap`: joint periods since the last closed cycle (1: none lost). */
+static void age_force(hdc_drive *drive, uint32_t gap)
+{
+    if (drive->force_fresh && drive->force_cycle != drive->cycle) {
+        const uint32_t behind = ((uint32_t)drive->cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
+                                 - (uint32_t)drive->force_cycle)
+                                % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
+        drive->force_fresh = false;
+        if (behind <= gap) {
+            drive->force_age = (uint16_t)(behind - 1U); /* run_cycle adds this cycle */
+            return;
+        }
+    }
+    if (!drive->force_fresh) {
+        drive->force_age = sat_add16(drive->force_age, gap - 1U);
+    }
 }
 
 /* E2E check of a request stream (DBC E2E_MaxDeltaSequence): CRC, then the request number
@@ -425,7 +499,7 @@ static void sample_trace(hdc_drive *drive, const hdc_command *cmd)
 
 static void run_cycle(hdc_drive *drive)
 {
-    const bool joints_ok = drive->joint_fresh == ALL_JOINTS;
+    const bool joints_ok = joints_of_cycle(drive);
     const bool task_cycle = (drive->cycle % drive->cfg.joint_ratio) == 0U;
     hdc_command cmd;
     unsigned i;
@@ -572,42 +646,69 @@ static void bridge_lost_syncs(hdc_drive *drive, uint32_t lost)
     }
 }
 
+/* The SYNC cycle `cycle` is not ahead of the last one: the same again, or up to
+ * SYNC_BEHIND_WINDOW behind (a replay, a late copy) -- unless the cycle master was lost (the
+ * port's sync_timeout_cycles periods without SYNC: the next SYNC starts the count anew). */
+static bool sync_behind(const hdc_drive *drive, uint16_t cycle)
+{
+    const uint32_t gap = ((uint32_t)cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
+                          - (uint32_t)drive->cycle) % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
+    if (!drive->cycle_known) {
+        return false;
+    }
+    return gap == 0U || (gap >= (uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW
+                         && drive->sync_missing_run < drive->limits.sync_timeout_cycles);
+}
+
 static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_sync_t msg;
-    if (!accept(drive, HDC_RX_SYNC, frame)) {
+    uint32_t gap = 1U;
+    const uint8_t anchor = drive->rx[HDC_RX_SYNC].last_counter;
+    const hdc_e2e_status_t st = check_stream(drive, HDC_RX_SYNC, frame);
+    const bool unpacked = hdc_can_sync_unpack(&msg, frame->data, frame->dlc) == 0
+                          && msg.cycle < (uint16_t)HDC_SYNC_CYCLE_MODULUS;
+    const bool behind = unpacked && sync_behind(drive, msg.cycle);
+    /* SYNC carries its cycle: that is its freshness. The counter check only says whether the
+     * CRC holds; a good CRC whose counter is off (REPEATED, WRONG_SEQUENCE: an old SYNC, or
+     * SYNCs lost in a row) is judged by the cycle, so a burst of lost SYNCs costs no genuine
+     * one, and a refused SYNC moves nothing */
+    if (!hdc_e2e_status_usable(st) && st != HDC_E2E_REPEATED && st != HDC_E2E_WRONG_SEQUENCE) {
+        drive->e2e_errors = sat_inc32(drive->e2e_errors); /* a bad CRC, length or argument */
         return;
     }
-    if (hdc_can_sync_unpack(&msg, frame->data, frame->dlc) != 0
-        || msg.cycle >= (uint16_t)HDC_SYNC_CYCLE_MODULUS) {
-        reject_value(drive);
+    if (!unpacked || behind) {
+        if (behind) {
+            /* a stale SYNC does not move the counter's reference either (the check re-anchors
+             * on a counter far off, or takes one 15 or 16 frames old as new) */
+            drive->rx[HDC_RX_SYNC].last_counter = anchor;
+        }
+        reject_value(drive); /* no new period, no joint tick */
         return;
     }
     if (drive->cycle_known) {
-        const uint32_t gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
-                              - (uint32_t)drive->cycle) % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
-        if (gap == 0U) {
-            reject_value(drive); /* the same cycle again: no new period, no joint tick */
-            return;
+        gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS - (uint32_t)drive->cycle)
+              % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
+        if (gap >= (uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW) {
+            gap = 1U; /* the cycle master was lost: a new count, not a gap */
         }
         if (gap > 1U) {
             drive->deadline_misses = sat_add32(drive->deadline_misses, gap - 1U);
             bridge_lost_syncs(drive, gap - 1U);
-            /* lost periods passed for a waiting START and for the last force measurement
-             * and set-point too: a value from before the gap is that much older. One heard
-             * since the last SYNC may have come in the first lost period: it counts as
-             * that old (run_cycle adds this cycle), never as this cycle's. */
+            /* lost periods passed for a waiting START and for the last set-point too: a value
+             * from before the gap is that much older. One heard since the last SYNC may have
+             * come in the first lost period: it counts as that old (run_cycle adds this
+             * cycle), never as this cycle's. A force frame carries its cycle (age_force). */
             drive->start_age = sat_add16(drive->start_age, gap - 1U);
-            drive->force_age = drive->force_fresh ? sat_add16(0U, gap - 2U)
-                                                  : sat_add16(drive->force_age, gap - 1U);
             drive->setpoint_age = drive->setpoint_fresh ? sat_add16(0U, gap - 2U)
                                                         : sat_add16(drive->setpoint_age, gap - 1U);
-            drive->force_fresh = false;
             drive->setpoint_fresh = false;
         }
     }
     drive->cycle = msg.cycle;
     drive->cycle_known = true;
+    drive->rx_cycle = (uint16_t)(((uint32_t)msg.cycle + 1U) % (uint32_t)HDC_SYNC_CYCLE_MODULUS);
+    age_force(drive, gap);
     drive->sync_missing_run = 0U;
     drive->heartbeat_run = 0U;
     run_cycle(drive);
@@ -617,7 +718,8 @@ static void on_joint(hdc_drive *drive, unsigned joint, const hdc_can_frame *fram
 {
     const hdc_drive_rx_stream stream = joint == 0U ? HDC_RX_JOINT1 : HDC_RX_JOINT2;
     real_t q, qd;
-    if (!accept(drive, stream, frame)) {
+    uint16_t cycle = 0U;
+    if (!accept_cycle(drive, stream, frame, &cycle)) {
         return;
     }
     if (joint == 0U) {
@@ -643,6 +745,7 @@ static void on_joint(hdc_drive *drive, unsigned joint, const hdc_can_frame *fram
     }
     drive->meas.q[joint] = q;
     drive->meas.qd[joint] = qd;
+    drive->meas_cycle[joint] = cycle;
     drive->joint_fresh = (uint8_t)(drive->joint_fresh | (1U << joint));
 }
 
@@ -650,7 +753,8 @@ static void on_force(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_force_meas_t m;
     real_t fx, fy;
-    if (!accept(drive, HDC_RX_FORCE, frame)) {
+    uint16_t cycle = 0U;
+    if (!accept_cycle(drive, HDC_RX_FORCE, frame, &cycle)) {
         return;
     }
     if (hdc_can_force_meas_unpack(&m, frame->data, frame->dlc) != 0) {
@@ -665,6 +769,7 @@ static void on_force(hdc_drive *drive, const hdc_can_frame *frame)
     }
     drive->meas.force[0] = fx;
     drive->meas.force[1] = fy;
+    drive->force_cycle = cycle;
     drive->force_fresh = true;
 }
 
@@ -673,8 +778,9 @@ static void on_setpoint(hdc_drive *drive, const hdc_can_frame *frame)
     struct hdc_can_task_setpoint_t m;
     real_t f_d, v_d;
     unsigned i;
-    if (!accept(drive, HDC_RX_SETPOINT, frame)) {
-        return;
+    uint16_t cycle = 0U;
+    if (!accept_cycle(drive, HDC_RX_SETPOINT, frame, &cycle)) {
+        return; /* its own cycle is in the frame: a host need not be real time */
     }
     if (hdc_can_task_setpoint_unpack(&m, frame->data, frame->dlc) != 0
         || m.force_axes != drive->cfg.force_axes) {
@@ -1119,6 +1225,7 @@ void hdc_drive_open_cycle(hdc_drive *drive)
                        ? (uint16_t)(((uint32_t)drive->cycle + 1U) % (uint32_t)HDC_SYNC_CYCLE_MODULUS)
                        : (uint16_t)0U;
     drive->cycle_known = true;
+    drive->rx_cycle = drive->cycle; /* the plant answers SYNC(k) with the frames of k */
     drive->sync_missing_run = 0U;
     /* the plant samples on this SYNC: a measurement that came after the last cycle closed
      * answered that cycle, late; counted for this one it would close it at once on stale data
@@ -1133,16 +1240,17 @@ void hdc_drive_open_cycle(hdc_drive *drive)
 void hdc_drive_close_cycle(hdc_drive *drive)
 {
     if (drive != 0 && drive->cycle_known) {
-        if (drive->joint_fresh != ALL_JOINTS) {
+        if (!joints_of_cycle(drive)) {
             drive->deadline_misses = sat_inc32(drive->deadline_misses);
         }
+        age_force(drive, 1U);
         run_cycle(drive);
     }
 }
 
 bool hdc_drive_cycle_complete(const hdc_drive *drive)
 {
-    return drive != 0 && drive->joint_fresh == ALL_JOINTS;
+    return drive != 0 && joints_of_cycle(drive);
 }
 
 void hdc_drive_shutdown(hdc_drive *drive)

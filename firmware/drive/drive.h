@@ -9,6 +9,11 @@
  * cycles, k % joint_ratio == 0, FORCE_MEAS; the host TASK_SETPOINT), then SYNC(k) closes the
  * cycle. A joint measurement missing at SYNC is bridged by repeating the last torque for at
  * most limits.meas_hold_max cycles; after that the drive faults: zero torque, latched.
+ * Those four streams are cycle-bound (hdc_e2e_p02_check_cycle): each frame carries its cycle
+ * (counter, CRC epoch), a joint or force frame counts only for the cycle it is of, and none
+ * older than the last accepted of its stream is used. A SYNC whose cycle is not ahead of the
+ * last (the same, or up to 4000 cycles behind) is refused, unless the cycle master was lost
+ * (sync_timeout_cycles without SYNC).
  *
  * States (DBC drive_state): BOOT (hdc_drive_init; only EMERGENCY_STOP is heard) -> (boot:
  * parameters loaded from the store, or defaults) IDLE, or FAULT STORE when the saved set did
@@ -124,6 +129,10 @@ typedef struct {
     uint16_t setpoint_age;
     uint16_t cycle;            /* last SYNC cycle */
     bool cycle_known;
+    uint16_t rx_cycle;         /* the cycle whose frames are collected now: SYNC + 1, or the
+                                  cycle opened (cycle master mode) */
+    uint16_t meas_cycle[HDC_MAX_JOINTS]; /* cycle of each joint's last accepted frame */
+    uint16_t force_cycle;      /* cycle of the last accepted force frame */
     uint16_t meas_missing_run; /* consecutive cycles without complete joint measurements */
     uint16_t sync_missing_run; /* consecutive port timeouts without SYNC */
     bool start_requested;

@@ -47,5 +47,6 @@ void hdc_drive_signals(const hdc_drive *drive, const hdc_command *cmd,
     out[HDC_TRACE_SIG_DRIVE_STATE] = (float)drive->state;
     out[HDC_TRACE_SIG_FAULT_BITS] = (float)drive->fault_bits;
     out[HDC_TRACE_SIG_SATURATED] = (float)cmd->saturated;
-    out[HDC_TRACE_SIG_TASK_TICK] = (cmd->flags & (uint32_t)HDC_FLAG_TASK_TICK) != 0U ? 1.0f : 0.0f;
+    out[HDC_TRACE_SIG_TASK_TICK] =
+        ((cmd->flags & (uint32_t)HDC_FLAG_TASK_TICK) != 0U) ? 1.0f : 0.0f;
 }

@@ -1,19 +1,21 @@
 #include "param_service.h"
 
+#include <stddef.h>
+
 #define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 
 hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value)
 {
-    if (info == 0) {
+    if (info == NULL) {
         return HDC_PARAM_E_UNKNOWN;
     }
-    if (!(value == value) || value > 3.4e38f || value < -3.4e38f) {
+    if (!(value == value) || (value > 3.4e38f) || (value < -3.4e38f)) {
         return HDC_PARAM_E_VALUE; /* NaN or infinite */
     }
-    if (value < info->min || value > info->max) {
+    if ((value < info->min) || (value > info->max)) {
         return HDC_PARAM_E_RANGE; /* first: in range, the integer conversion below is defined */
     }
-    if (info->type != (uint8_t)HDC_PARAM_TYPE_F32 && value != (float)(int32_t)value) {
+    if ((info->type != (uint8_t)HDC_PARAM_TYPE_F32) && (value != (float)(int32_t)value)) {
         return HDC_PARAM_E_VALUE; /* integers, bools and enums travel as whole floats */
     }
     return HDC_PARAM_OK;
@@ -24,7 +26,7 @@ hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value)
 static bool limit_in_table(uint16_t id, uint16_t value)
 {
     const hdc_param_info *info = hdc_param_find(id);
-    return info != 0 && (float)value >= info->min && (float)value <= info->max;
+    return (info != NULL) && ((float)value >= info->min) && ((float)value <= info->max);
 }
 
 hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *limits)
@@ -34,7 +36,7 @@ hdc_status hdc_params_validate(const hdc_config *cfg, const hdc_drive_limits *li
     if (st != HDC_OK) {
         return st;
     }
-    if (limits == 0) {
+    if (limits == NULL) {
         return HDC_E_NULL;
     }
     /* each refusal names the limit it broke */
@@ -76,7 +78,7 @@ void hdc_params_defaults(hdc_config *cfg, hdc_drive_limits *limits)
     hdc_config_paper_defaults(cfg);
     for (i = 0U; i < (unsigned)HDC_PARAM_COUNT; ++i) {
         const hdc_param_info *info = hdc_param_info_at(i);
-        if (info != 0 && (info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) == 0U) {
+        if ((info != NULL) && ((info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) == 0U)) {
             (void)hdc_param_put(cfg, limits, info->id, info->def);
         }
     }
@@ -91,7 +93,7 @@ static hdc_param_result commit(hdc_config *next, const hdc_drive_limits *next_li
     hdc_status st;
     hdc_config_derive_gains(next);
     st = hdc_params_validate(next, next_limits);
-    if (why != 0) {
+    if (why != NULL) {
         *why = st;
     }
     if (st != HDC_OK) {
@@ -109,7 +111,7 @@ hdc_param_result hdc_params_write(hdc_config *cfg, hdc_drive_limits *limits, uin
     hdc_drive_limits next_limits = *limits;
     const hdc_param_info *info = hdc_param_find(id);
     hdc_param_result r;
-    if (info == 0) {
+    if (info == NULL) {
         return HDC_PARAM_E_UNKNOWN;
     }
     if ((info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U) {
@@ -159,13 +161,14 @@ uint32_t hdc_params_serialise(const hdc_config *cfg, const hdc_drive_limits *lim
     unsigned i;
     uint32_t n = 0U;
     uint32_t at = 4U;
-    if (cfg == 0 || limits == 0 || buf == 0 || cap < (uint32_t)HDC_PARAMS_STORED_BYTES) {
+    if ((cfg == NULL) || (limits == NULL) || (buf == NULL)
+        || (cap < (uint32_t)HDC_PARAMS_STORED_BYTES)) {
         return 0U;
     }
     for (i = 0U; i < (unsigned)HDC_PARAM_COUNT; ++i) {
         const hdc_param_info *info = hdc_param_info_at(i);
         float v;
-        if (info != 0 && hdc_param_get(cfg, limits, info->id, &v)) {
+        if ((info != NULL) && hdc_param_get(cfg, limits, info->id, &v)) {
             put_u16(&buf[at], info->id);
             put_f32(&buf[at + 2U], v);
             at += 6U;
@@ -183,23 +186,25 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
 {
     hdc_config next;
     hdc_drive_limits next_limits;
-    uint16_t count, i, unknown = 0U;
+    uint16_t count;
+    uint16_t i;
+    uint16_t unknown = 0U;
     hdc_param_result r;
-    if (buf == 0 || cfg == 0 || limits == 0 || len < 4U) {
+    if ((buf == NULL) || (cfg == NULL) || (limits == NULL) || (len < 4U)) {
         return HDC_PARAM_E_VALUE;
     }
     count = get_u16(&buf[2]);
-    if ((uint32_t)count * 6U + 4U != len) {
+    if ((((uint32_t)count * 6U) + 4U) != len) {
         return HDC_PARAM_E_VALUE; /* the header and the payload disagree: not a set we wrote */
     }
     next = *cfg;
     next_limits = *limits;
     for (i = 0U; i < count; ++i) {
-        const uint8_t *e = &buf[4U + 6U * (uint32_t)i];
+        const uint8_t *e = &buf[4U + (6U * (uint32_t)i)];
         const uint16_t id = get_u16(e);
         const float v = get_f32(&e[2]);
         const hdc_param_info *info = hdc_param_find(id);
-        if (info == 0 || (info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U) {
+        if ((info == NULL) || ((info->flags & (uint8_t)HDC_PARAM_FLAG_READ_ONLY) != 0U)) {
             unknown++;
             continue;
         }
@@ -210,7 +215,7 @@ hdc_param_result hdc_params_deserialise(const uint8_t *buf, uint32_t len, hdc_co
         (void)hdc_param_put(&next, &next_limits, id, v);
     }
     r = commit(&next, &next_limits, cfg, limits, why);
-    if (r == HDC_PARAM_OK && skipped != 0) {
+    if ((r == HDC_PARAM_OK) && (skipped != NULL)) {
         *skipped = unknown;
     }
     return r;

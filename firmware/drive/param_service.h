@@ -44,7 +44,7 @@ typedef enum {
 
 /* The stored form: table id u16, count u16, then count x (id u16, value float32), little
  * endian. 6 bytes per parameter. */
-enum { HDC_PARAMS_STORED_BYTES = 4 + 6 * HDC_PARAM_COUNT };
+enum { HDC_PARAMS_STORED_BYTES = 4 + (6 * HDC_PARAM_COUNT) };
 
 /* Type and range of one value against its descriptor. */
 hdc_param_result hdc_param_check_value(const hdc_param_info *info, float value);

@@ -46,7 +46,7 @@ enum { TRACE_DECIMATION_MAX = 1000 };
 
 static bool is_capturing(const hdc_trace *tr)
 {
-    return tr->state == HDC_TRACE_WAITING || tr->state == HDC_TRACE_RECORDING;
+    return (tr->state == HDC_TRACE_WAITING) || (tr->state == HDC_TRACE_RECORDING);
 }
 
 /* Forget the capture (not the settings). */
@@ -67,7 +67,7 @@ void hdc_trace_init(hdc_trace *tr)
     if (tr == NULL) {
         return;
     }
-    memset(tr, 0, sizeof *tr);
+    (void)memset(tr, 0, sizeof(*tr));
     tr->channels = 1;
     tr->decimation = 1;
     tr->length = (uint16_t)HDC_TRACE_CAPACITY;
@@ -81,16 +81,16 @@ hdc_trace_result hdc_trace_configure(hdc_trace *tr, uint8_t channels, const uint
 {
     uint8_t c;
 
-    if (tr == NULL || signal == NULL) {
+    if ((tr == NULL) || (signal == NULL)) {
         return HDC_TRACE_E_ARG;
     }
     if (is_capturing(tr)) {
         return HDC_TRACE_E_BUSY;
     }
-    if (channels < 1u || channels > (uint8_t)HDC_TRACE_CHANNELS) {
+    if ((channels < 1u) || (channels > (uint8_t)HDC_TRACE_CHANNELS)) {
         return HDC_TRACE_E_ARG;
     }
-    if (decimation < 1u || decimation > (uint16_t)TRACE_DECIMATION_MAX) {
+    if ((decimation < 1u) || (decimation > (uint16_t)TRACE_DECIMATION_MAX)) {
         return HDC_TRACE_E_ARG;
     }
     /* validate everything before writing anything: a refused call changes nothing */
@@ -138,8 +138,8 @@ hdc_trace_result hdc_trace_arm(hdc_trace *tr, hdc_trace_trigger_mode mode, uint8
     default:
         return HDC_TRACE_E_ARG;
     }
-    if (!isfinite(level) || source >= (uint8_t)HDC_TRACE_MAX_SIGNALS ||
-        pretrigger >= tr->length) {
+    if (!isfinite(level) || (source >= (uint8_t)HDC_TRACE_MAX_SIGNALS) ||
+        (pretrigger >= tr->length)) {
         return HDC_TRACE_E_ARG;
     }
 
@@ -163,9 +163,9 @@ void hdc_trace_abort(hdc_trace *tr)
     if (tr == NULL) {
         return;
     }
-    if (tr->state == HDC_TRACE_WAITING ||
-        (tr->state == HDC_TRACE_RECORDING &&
-         tr->post_left == (uint16_t)(tr->length - tr->pretrigger))) {
+    if ((tr->state == HDC_TRACE_WAITING) ||
+        ((tr->state == HDC_TRACE_RECORDING) &&
+         (tr->post_left == (uint16_t)(tr->length - tr->pretrigger)))) {
         /* no trigger sample recorded (waiting, or triggered between decimated ticks) */
         tr->trigger_sample = tr->recorded;
     }
@@ -181,9 +181,9 @@ static bool trigger_fires(const hdc_trace *tr, float x, bool fault)
 
     switch (tr->mode) {
     case HDC_TRACE_TRIG_RISING:
-        return p < level && level <= x;
+        return (p < level) && (level <= x);
     case HDC_TRACE_TRIG_FALLING:
-        return p > level && level >= x;
+        return (p > level) && (level >= x);
     case HDC_TRACE_TRIG_STEP:
         return fabsf(x - p) > level;
     case HDC_TRACE_TRIG_FAULT:
@@ -195,7 +195,7 @@ static bool trigger_fires(const hdc_trace *tr, float x, bool fault)
 }
 
 /* Write one sample of every channel into slot head; the ring drops the oldest when full. */
-static void record(hdc_trace *tr, const float signals[], uint8_t n_signals)
+static void record_sample(hdc_trace *tr, const float signals[], uint8_t n_signals)
 {
     const uint16_t base = (uint16_t)(tr->head * tr->channels);
     uint8_t c;
@@ -207,11 +207,13 @@ static void record(hdc_trace *tr, const float signals[], uint8_t n_signals)
     tr->head = (uint16_t)((tr->head + 1u) % tr->length);
     if (tr->recorded < tr->length) {
         tr->recorded++;
-    } else if (tr->state == HDC_TRACE_RECORDING &&
-               tr->post_left < (uint16_t)(tr->length - tr->pretrigger)) {
+    } else if ((tr->state == HDC_TRACE_RECORDING) &&
+               (tr->post_left < (uint16_t)(tr->length - tr->pretrigger))) {
         /* the oldest sample fell out: the trigger sample moved one place towards the start.
          * (It never falls out itself: at most length - pretrigger - 1 samples follow it.) */
         tr->trigger_sample--;
+    } else {
+        /* the ring is full and no trigger sample is recorded yet: nothing to move */
     }
 }
 
@@ -219,17 +221,18 @@ void hdc_trace_sample(hdc_trace *tr, const float signals[], uint8_t n_signals, b
 {
     float x;
     bool on_grid;
+    uint8_t n = n_signals;
 
-    if (tr == NULL || !is_capturing(tr)) {
+    if ((tr == NULL) || !is_capturing(tr)) {
         return;
     }
     if (signals == NULL) {
-        n_signals = 0;   /* every channel reads NaN rather than dereferencing NULL */
+        n = 0;   /* every channel reads NaN rather than dereferencing NULL */
     }
-    x = (tr->source < n_signals) ? signals[tr->source] : NAN;
+    x = (tr->source < n) ? signals[tr->source] : NAN;
 
     /* Trigger: every joint tick, once the pre-trigger history exists. */
-    if (tr->state == HDC_TRACE_WAITING && tr->have_previous && tr->recorded >= tr->pretrigger &&
+    if ((tr->state == HDC_TRACE_WAITING) && tr->have_previous && (tr->recorded >= tr->pretrigger) &&
         trigger_fires(tr, x, fault)) {
         tr->state = HDC_TRACE_RECORDING;
         tr->post_left = (uint16_t)(tr->length - tr->pretrigger);
@@ -245,11 +248,11 @@ void hdc_trace_sample(hdc_trace *tr, const float signals[], uint8_t n_signals, b
         return;
     }
     if (tr->state == HDC_TRACE_WAITING) {
-        record(tr, signals, n_signals);
+        record_sample(tr, signals, n);
         return;
     }
     /* RECORDING */
-    record(tr, signals, n_signals);
+    record_sample(tr, signals, n);
     if (tr->post_left == (uint16_t)(tr->length - tr->pretrigger)) {
         tr->trigger_sample = (uint16_t)(tr->recorded - 1u);   /* this one is the trigger */
     }
@@ -265,26 +268,26 @@ hdc_trace_result hdc_trace_read(const hdc_trace *tr, uint16_t index, float *valu
     uint16_t slot;
     uint8_t channel;
 
-    if (tr == NULL || value == NULL) {
+    if ((tr == NULL) || (value == NULL)) {
         return HDC_TRACE_E_ARG;
     }
     if (is_capturing(tr)) {
         return HDC_TRACE_E_BUSY;   /* the ring moves under a reader while capturing */
     }
-    if ((uint32_t)index >= (uint32_t)tr->recorded * tr->channels) {
+    if ((uint32_t)index >= ((uint32_t)tr->recorded * tr->channels)) {
         return HDC_TRACE_E_NO_DATA;
     }
     sample = (uint16_t)(index / tr->channels);
     channel = (uint8_t)(index % tr->channels);
     /* oldest slot is head - recorded (mod length) */
     slot = (uint16_t)(((uint32_t)tr->head + tr->length - tr->recorded + sample) % tr->length);
-    *value = tr->buf[(uint32_t)slot * tr->channels + channel];
+    *value = tr->buf[((uint32_t)slot * tr->channels) + channel];
     return HDC_TRACE_OK;
 }
 
 uint16_t hdc_trace_readable(const hdc_trace *tr)
 {
-    if (tr == NULL || is_capturing(tr)) {
+    if ((tr == NULL) || is_capturing(tr)) {
         return 0;
     }
     return (uint16_t)(tr->recorded * tr->channels);

@@ -13,6 +13,28 @@ static uint32_t saturating_add(uint32_t a, uint32_t b)
     return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
 }
 
+/* A cycle-bound stream's window: a carried cycle fits the frame after the header and may be
+ * up to HDC_E2E_P02_MAX_CYCLE_LATE behind; a counter names at most 16 cycles. Not cycle-bound:
+ * no window. */
+static bool cycle_config_valid(const hdc_e2e_p02_config_t *config)
+{
+    if (config->cycle_bound == 0u) {
+        return config->cycle_ahead == 0u && config->cycle_late == 0u &&
+               config->cycle_stamp_byte == 0u;
+    }
+    if (config->cycle_bound != 1u || config->sequence_bits != 0u ||
+        config->cycle_ahead > (uint8_t)HDC_E2E_P02_MAX_CYCLE_AHEAD) {
+        return false;
+    }
+    if (config->cycle_stamp_byte == 0u) {
+        return (uint32_t)config->cycle_late + config->cycle_ahead <
+               (uint32_t)HDC_E2E_P02_COUNTER_RANGE;
+    }
+    return config->cycle_stamp_byte >= 2u &&
+           (uint32_t)config->cycle_stamp_byte + 2u <= config->length &&
+           config->cycle_late <= (uint16_t)HDC_E2E_P02_MAX_CYCLE_LATE;
+}
+
 static bool config_valid(const hdc_e2e_p02_config_t *config)
 {
     /* a request window must stay below half the wire's number space (2^(bits + 4)): else an
@@ -23,7 +45,8 @@ static bool config_valid(const hdc_e2e_p02_config_t *config)
            config->sequence_bits <= (uint8_t)HDC_E2E_P02_MAX_SEQUENCE_BITS &&
            (config->sequence_bits == 0u ||
             (config->max_delta_sequence >= 1u &&
-             (uint32_t)config->max_delta_sequence < (1ul << (config->sequence_bits + 3u))));
+             (uint32_t)config->max_delta_sequence < (1ul << (config->sequence_bits + 3u)))) &&
+           cycle_config_valid(config);
 }
 
 /* The profile-2 CRC with a data ID XOR: 0 is the standard CRC; a request stream's epoch
@@ -88,7 +111,7 @@ hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
     uint8_t crc = 0u;
     uint8_t old_byte1;
     hdc_e2e_status_t status;
-    if (state == NULL || frame == NULL || !config_valid(config)) {
+    if (state == NULL || frame == NULL || !config_valid(config) || config->cycle_bound != 0u) {
         return HDC_E2E_BAD_ARGUMENT;
     }
     if (length != config->length) {
@@ -183,7 +206,7 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
     if (state == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
-    if (frame == NULL || !config_valid(config)) {
+    if (frame == NULL || !config_valid(config) || config->cycle_bound != 0u) {
         return record(state, HDC_E2E_BAD_ARGUMENT);
     }
     status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
@@ -265,6 +288,132 @@ hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
     }
     return record(state, request_status(config, state, frame, length,
                                         (sequence << 4) | (uint32_t)(frame[1] & COUNTER_MASK)));
+}
+
+/* ---- cycle-bound streams ---------------------------------------------------------------- */
+
+enum { CYCLE_MOD = HDC_E2E_P02_CYCLE_MODULUS, CYCLE_HALF = HDC_E2E_P02_CYCLE_MODULUS / 2 };
+
+uint8_t hdc_e2e_p02_cycle_fold(uint32_t cycle)
+{
+    return (uint8_t)((cycle >> 4) % (uint32_t)HDC_E2E_P02_CYCLE_EPOCHS);
+}
+
+/* cycle + delta on the count (delta within +-CYCLE_MOD) */
+static uint32_t cycle_add(uint32_t cycle, int32_t delta)
+{
+    return (uint32_t)(((int32_t)cycle + delta + (int32_t)CYCLE_MOD) % (int32_t)CYCLE_MOD);
+}
+
+/* cycle - reference on the count, in (-30000, 30000]; both < CYCLE_MOD */
+static int32_t cycle_offset(uint32_t cycle, uint32_t reference)
+{
+    const int32_t d = (int32_t)((cycle + (uint32_t)CYCLE_MOD - reference) % (uint32_t)CYCLE_MOD);
+    return d > (int32_t)CYCLE_HALF ? d - (int32_t)CYCLE_MOD : d;
+}
+
+static bool cycle_crc_holds(const hdc_e2e_p02_config_t *config, const uint8_t *frame,
+                            size_t length, uint32_t cycle)
+{
+    return crc_with(config, frame, length, hdc_e2e_p02_cycle_fold(cycle)) == frame[0];
+}
+
+hdc_e2e_status_t hdc_e2e_p02_protect_cycle(const hdc_e2e_p02_config_t *config, uint8_t *frame,
+                                           size_t length, uint32_t cycle)
+{
+    if (frame == NULL || !config_valid(config) || config->cycle_bound == 0u ||
+        cycle >= (uint32_t)CYCLE_MOD) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (length != config->length) {
+        return HDC_E2E_BAD_LENGTH;
+    }
+    frame[1] = (uint8_t)((frame[1] & (uint8_t)~COUNTER_MASK) | (uint8_t)(cycle & COUNTER_MASK));
+    if (config->cycle_stamp_byte != 0u) {
+        frame[config->cycle_stamp_byte] = (uint8_t)(cycle & 0xFFu);
+        frame[config->cycle_stamp_byte + 1u] = (uint8_t)(cycle >> 8);
+    }
+    frame[0] = crc_with(config, frame, length, hdc_e2e_p02_cycle_fold(cycle));
+    return HDC_E2E_OK;
+}
+
+/* The frame's cycle n and its offset from the receiver's r, or the status that refuses it. */
+static hdc_e2e_status_t frame_cycle(const hdc_e2e_p02_config_t *config, const uint8_t *frame,
+                                    size_t length, uint32_t r, uint32_t *n, int32_t *offset)
+{
+    const uint32_t counter = (uint32_t)(frame[1] & COUNTER_MASK);
+    const int32_t ahead = (int32_t)config->cycle_ahead;
+    const int32_t late = (int32_t)config->cycle_late;
+    if (config->cycle_stamp_byte != 0u) {
+        const uint32_t stamp = (uint32_t)frame[config->cycle_stamp_byte] |
+                               ((uint32_t)frame[config->cycle_stamp_byte + 1u] << 8);
+        if (stamp >= (uint32_t)CYCLE_MOD || (stamp & COUNTER_MASK) != counter ||
+            !cycle_crc_holds(config, frame, length, stamp)) {
+            return HDC_E2E_WRONG_CRC;
+        }
+        *n = stamp;
+        *offset = cycle_offset(stamp, r);
+        return (*offset > ahead || *offset < -late) ? HDC_E2E_WRONG_SEQUENCE : HDC_E2E_OK;
+    }
+    {
+        /* the one cycle in base .. base + 15 with this counter value */
+        const uint32_t base = cycle_add(r, -late);
+        const uint32_t step = (counter - base) & COUNTER_MASK;
+        const uint32_t cand = cycle_add(base, (int32_t)step);
+        const bool in_window = step <= (uint32_t)(late + ahead);
+        if (!in_window || !cycle_crc_holds(config, frame, length, cand)) {
+            return (cycle_crc_holds(config, frame, length, cycle_add(cand, -16)) ||
+                    (!in_window && cycle_crc_holds(config, frame, length, cand)))
+                       ? HDC_E2E_WRONG_SEQUENCE
+                       : HDC_E2E_WRONG_CRC;
+        }
+        *n = cand;
+        *offset = (int32_t)step - late;
+        return HDC_E2E_OK;
+    }
+}
+
+static hdc_e2e_status_t cycle_status(const hdc_e2e_p02_config_t *config,
+                                     hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                     size_t length, uint32_t r)
+{
+    uint32_t n = 0u;
+    int32_t offset = 0;
+    hdc_e2e_status_t status = frame_cycle(config, frame, length, r, &n, &offset);
+    if (status != HDC_E2E_OK) {
+        return status;
+    }
+    if (state->synced) {
+        /* a last cycle beyond the window ahead was accepted before the count moved on by half
+         * its wrap (or went back): every frame in the window is newer */
+        const int32_t last = cycle_offset(state->last_request, r);
+        if (last <= (int32_t)config->cycle_ahead && offset <= last) {
+            return offset == last ? HDC_E2E_REPEATED : HDC_E2E_WRONG_SEQUENCE;
+        }
+    } else {
+        state->synced = true;
+        status = HDC_E2E_INITIAL;
+    }
+    state->last_request = n;
+    state->last_counter = (uint8_t)(n & COUNTER_MASK);
+    return status;
+}
+
+hdc_e2e_status_t hdc_e2e_p02_check_cycle(const hdc_e2e_p02_config_t *config,
+                                         hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                         size_t length, uint32_t cycle)
+{
+    if (state == NULL) {
+        return HDC_E2E_BAD_ARGUMENT;
+    }
+    if (frame == NULL || !config_valid(config) || config->cycle_bound == 0u ||
+        cycle >= (uint32_t)CYCLE_MOD) {
+        return record(state, HDC_E2E_BAD_ARGUMENT);
+    }
+    if (length != config->length) {
+        return record(state, HDC_E2E_BAD_LENGTH);
+    }
+    return record(state, cycle_status(config, state, frame, length, cycle));
 }
 
 hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state)

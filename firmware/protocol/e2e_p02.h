@@ -1,6 +1,9 @@
 /* AUTOSAR E2E profile 2 for classic CAN frames: CRC-8 (poly 0x2F) in byte 0, 4-bit alive
  * counter in the low nibble of byte 1, data ID taken from a 16-entry list indexed by the
  * counter (so a frame is bound both to its message and to its place in the sequence).
+ * Two extensions hold more freshness than 4 bits: request streams (a request number, its
+ * epoch XORed into the data ID) and cycle-bound streams (the frame's joint cycle n: the
+ * counter is n mod 16, the data ID is XORed with n's epoch; hdc_e2e_p02_check_cycle).
  *
  * Pure functions over caller-owned state: no globals, no allocation, no recursion. Every
  * pointer and length is checked; a bad argument gives a status, never a crash.
@@ -30,7 +33,16 @@ enum {
      * parameter service can report it); its bits above the wire's are the epoch. */
     HDC_E2E_P02_REQUEST_NUMBER_BITS = 24,
     /* Longest status window of the state machine. */
-    HDC_E2E_SM_MAX_WINDOW = 16
+    HDC_E2E_SM_MAX_WINDOW = 16,
+    /* Cycle-bound streams: the joint cycle counts modulo the SYNC count's 60000; its epoch
+     * n / 16 (0 .. 3749) goes into the data ID modulo 250, a divisor of 3750, so the fold
+     * repeats every 4000 cycles, across the count's wrap too (cycles 0..15: plain profile 2). */
+    HDC_E2E_P02_CYCLE_MODULUS = 60000,
+    HDC_E2E_P02_CYCLE_EPOCHS = 250,
+    /* Widest window behind the receiver's cycle of a stream that carries its cycle in the
+     * frame; without it, behind + ahead <= 15 (the counter names 16 cycles). */
+    HDC_E2E_P02_MAX_CYCLE_LATE = 1000,
+    HDC_E2E_P02_MAX_CYCLE_AHEAD = 15
 };
 
 /* Result of a check (and of protect, which only uses OK, BAD_LENGTH and BAD_ARGUMENT).
@@ -76,6 +88,11 @@ typedef struct hdc_e2e_p02_config {
     uint8_t max_delta_sequence; /* request streams: largest accepted step of the request
                                    number, 1..255 and below half the wire's number space */
     hdc_e2e_sm_config_t sm;    /* cyclic streams: the state machine */
+    uint8_t cycle_bound;       /* 1: a cycle-bound stream (hdc_e2e_p02_check_cycle); 0: not */
+    uint8_t cycle_ahead;       /* cycle-bound: cycles ahead of the receiver's accepted */
+    uint16_t cycle_late;       /* cycle-bound: cycles behind the receiver's accepted */
+    uint8_t cycle_stamp_byte;  /* cycle-bound: first byte of the frame's 16-bit little-endian
+                                  `cycle` (2..length-2); 0: not sent, the counter names it */
 } hdc_e2e_p02_config_t;
 
 /* Sender state: the counter value the next protected frame will carry. */
@@ -88,7 +105,8 @@ typedef struct hdc_e2e_p02_tx_state {
 typedef struct hdc_e2e_p02_rx_state {
     uint8_t last_counter;          /* counter of the last frame that set the reference */
     uint32_t last_request;         /* request streams: full number (epoch and wire bits,
-                                      modulo 2^24) of the last accepted frame */
+                                      modulo 2^24) of the last accepted frame; cycle-bound
+                                      streams: its joint cycle */
     bool synced;                   /* false until the first frame with a good CRC */
     hdc_e2e_status_t last_status;  /* result of the most recent check */
     uint32_t error_count;          /* frames rejected: WRONG_CRC, REPEATED, WRONG_SEQUENCE,
@@ -115,7 +133,8 @@ hdc_e2e_status_t hdc_e2e_p02_tx_init(hdc_e2e_p02_tx_state_t *state);
 
 /* Protects a packed frame in place: writes state->counter into the low nibble of byte 1
  * (the high nibble is kept), the CRC into byte 0, then advances the counter (mod 16).
- * On any error the frame and the state are left unchanged. */
+ * On any error the frame and the state are left unchanged. A cycle-bound stream gives
+ * BAD_ARGUMENT: its counter is its cycle (hdc_e2e_p02_protect_cycle). */
 hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
                                      hdc_e2e_p02_tx_state_t *state, uint8_t *frame,
                                      size_t length);
@@ -123,10 +142,21 @@ hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
 /* Resets a receiver state: not synced, all counts 0, last_status NO_NEW_DATA. */
 hdc_e2e_status_t hdc_e2e_p02_rx_init(hdc_e2e_p02_rx_state_t *state);
 
+/* The data ID XOR of a cycle-bound frame of joint cycle `cycle`: (cycle / 16) mod 250. */
+uint8_t hdc_e2e_p02_cycle_fold(uint32_t cycle);
+
+/* Protects a packed frame of a cycle-bound stream for joint cycle `cycle` (< 60000): the
+ * counter nibble = cycle mod 16, the frame's `cycle` = cycle where it has one, the CRC with
+ * the data ID XOR the cycle's fold. No sender state: the cycle is the counter. BAD_ARGUMENT
+ * (frame unchanged) for a stream that is not cycle-bound or a cycle out of range. */
+hdc_e2e_status_t hdc_e2e_p02_protect_cycle(const hdc_e2e_p02_config_t *config, uint8_t *frame,
+                                           size_t length, uint32_t cycle);
+
 /* Checks one received frame and updates the state (see the status list above). Only OK,
  * OK_SOME_LOST and INITIAL move the reference counter forward; WRONG_SEQUENCE re-anchors
  * it on the received counter so the stream recovers with the next in-order frame; WRONG_CRC,
- * REPEATED and BAD_LENGTH leave it. A NULL state returns BAD_ARGUMENT and counts nothing. */
+ * REPEATED and BAD_LENGTH leave it. A NULL state returns BAD_ARGUMENT and counts nothing; a
+ * cycle-bound stream BAD_ARGUMENT too (hdc_e2e_p02_check_cycle judges it). */
 hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
                                    hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                    size_t length);
@@ -148,6 +178,21 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
 hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
                                            hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
                                            size_t length, uint32_t sequence);
+
+/* Checks one frame of a cycle-bound stream (config->cycle_bound). `cycle` is the receiver's
+ * joint cycle r, the one whose frames it is collecting; it must not go back between calls
+ * (if it does, by more than the window ahead, the stream follows the new count). The frame's
+ * cycle n is the one it carries (config->cycle_stamp_byte; its counter must be n mod 16), or
+ * else the n its counter names in the window r - cycle_late .. r + cycle_ahead. The CRC must
+ * hold with n's fold. Then: n in the window and newer than the last accepted frame's cycle:
+ * OK (INITIAL for the first since init); n equal to it: REPEATED; older, or outside the
+ * window: WRONG_SEQUENCE; the CRC failing with n's fold but holding with n - 16's (a frame
+ * from 16 cycles before: late, or replayed) or, outside the window, with n's: WRONG_SEQUENCE
+ * too. Anything else, a carried cycle >= 60000 or one its counter contradicts included:
+ * WRONG_CRC. Only OK and INITIAL move the reference (last_request = n). */
+hdc_e2e_status_t hdc_e2e_p02_check_cycle(const hdc_e2e_p02_config_t *config,
+                                         hdc_e2e_p02_rx_state_t *state, const uint8_t *frame,
+                                         size_t length, uint32_t cycle);
 
 /* Records a cycle without a frame for this stream: returns and counts NO_NEW_DATA. */
 hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state);

@@ -65,14 +65,14 @@ static uint32_t round_up(uint32_t n, uint32_t unit)
 static bool layout_of(const hdc_flash *flash, layout *l)
 {
     uint32_t room;
-    if (flash == NULL || flash->ops == NULL || flash->ops->read == NULL
-        || flash->ops->erase_page == NULL || flash->ops->program == NULL) {
+    if ((flash == NULL) || (flash->ops == NULL) || (flash->ops->read == NULL)
+        || (flash->ops->erase_page == NULL) || (flash->ops->program == NULL)) {
         return false;
     }
-    if (flash->page_count < 2U || flash->page_count % 2U != 0U || flash->page_size == 0U
-        || flash->write_unit == 0U || flash->write_unit > (uint32_t)CHUNK_MAX
-        || flash->page_size % flash->write_unit != 0U
-        || flash->page_size > UINT32_MAX / flash->page_count) {
+    if ((flash->page_count < 2U) || ((flash->page_count % 2U) != 0U) || (flash->page_size == 0U)
+        || (flash->write_unit == 0U) || (flash->write_unit > (uint32_t)CHUNK_MAX)
+        || ((flash->page_size % flash->write_unit) != 0U)
+        || (flash->page_size > (UINT32_MAX / flash->page_count))) {
         return false;
     }
     l->slot_pages = flash->page_count / 2U;
@@ -88,7 +88,7 @@ static bool layout_of(const hdc_flash *flash, layout *l)
     }
     /* Room for the padded payload: slot size and span are whole write units already. */
     room = l->slot_size - l->span;
-    l->max_len = room < (uint32_t)HDC_STORE_MAX_PAYLOAD ? room : (uint32_t)HDC_STORE_MAX_PAYLOAD;
+    l->max_len = (room < (uint32_t)HDC_STORE_MAX_PAYLOAD) ? room : (uint32_t)HDC_STORE_MAX_PAYLOAD;
     return true;
 }
 
@@ -111,13 +111,14 @@ static uint32_t get_u32le(const uint8_t *p)
 static bool seq_newer(uint32_t a, uint32_t b)
 {
     uint32_t d = a - b;
-    return d != 0U && d < 0x80000000UL;
+    return (d != 0U) && (d < 0x80000000UL);
 }
 
 static uint32_t bits_set(uint32_t v)
 {
     uint32_t n = 0U;
-    for (; v != 0U; v &= v - 1U) {
+    uint32_t rest;
+    for (rest = v; rest != 0U; rest &= rest - 1U) {
         n++;
     }
     return n;
@@ -131,12 +132,14 @@ static uint32_t bits_set(uint32_t v)
 static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, copy_info *ci)
 {
     uint8_t buf[CHUNK_MAX];
-    uint32_t crc, off, n;
+    uint32_t crc;
+    uint32_t off;
+    uint32_t n;
     int rc;
     ci->valid = false;
     ci->state = SLOT_DAMAGED;
     rc = flash->ops->read(flash->ctx, l->base[slot], buf, (uint32_t)HEADER_BYTES);
-    if (rc != HDC_FLASH_OK) {
+    if (rc != (int)HDC_FLASH_OK) {
         return rc;
     }
     if (bits_set(get_u32le(&buf[0]) ^ STORE_MAGIC) > MAGIC_TOLERANCE_BITS) {
@@ -146,14 +149,15 @@ static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, co
     ci->sequence = get_u32le(&buf[4]);
     ci->length = get_u32le(&buf[8]);
     ci->crc = get_u32le(&buf[12]);
-    if (get_u32le(&buf[0]) != STORE_MAGIC || ci->length > l->max_len) {
+    if ((get_u32le(&buf[0]) != STORE_MAGIC) || (ci->length > l->max_len)) {
         return HDC_FLASH_OK; /* a damaged header (and never read past the slot) */
     }
     crc = hdc_crc32_update(0xFFFFFFFFUL, buf, (uint32_t)HEADER_FIELDS_BYTES);
     for (off = 0U; off < ci->length; off += n) {
-        n = ci->length - off < (uint32_t)CHUNK_MAX ? ci->length - off : (uint32_t)CHUNK_MAX;
+        const uint32_t rest = ci->length - off;
+        n = (rest < (uint32_t)CHUNK_MAX) ? rest : (uint32_t)CHUNK_MAX;
         rc = flash->ops->read(flash->ctx, l->base[slot] + l->span + off, buf, n);
-        if (rc != HDC_FLASH_OK) {
+        if (rc != (int)HDC_FLASH_OK) {
             return rc;
         }
         crc = hdc_crc32_update(crc, buf, n);
@@ -166,7 +170,7 @@ static int check_copy(const hdc_flash *flash, const layout *l, uint32_t slot, co
 /* The verdict on both slots, given which copy a load takes (-1: none). */
 static hdc_store_health health_of(const copy_info ci[2], int newest)
 {
-    const bool damaged = ci[0].state == SLOT_DAMAGED || ci[1].state == SLOT_DAMAGED;
+    const bool damaged = (ci[0].state == SLOT_DAMAGED) || (ci[1].state == SLOT_DAMAGED);
     if (newest < 0) {
         return damaged ? HDC_STORE_HEALTH_CORRUPT : HDC_STORE_HEALTH_EMPTY;
     }
@@ -181,7 +185,7 @@ static int check_both(const hdc_flash *flash, const layout *l, copy_info ci[2], 
     int rc;
     for (s = 0U; s < 2U; ++s) {
         rc = check_copy(flash, l, s, &ci[s]);
-        if (rc != HDC_FLASH_OK) {
+        if (rc != (int)HDC_FLASH_OK) {
             return rc;
         }
     }
@@ -212,20 +216,25 @@ static hdc_store_status program_checked(const hdc_flash *flash, const layout *l,
                                         const uint8_t *src, uint32_t len)
 {
     uint8_t buf[CHUNK_MAX];
-    uint32_t off, n, padded, i;
+    uint32_t off;
+    uint32_t n;
+    uint32_t padded;
+    uint32_t i;
     for (off = 0U; off < len; off += n) {
-        n = len - off < l->chunk ? len - off : l->chunk;
+        const uint32_t rest = len - off;
+        n = (rest < l->chunk) ? rest : l->chunk;
         padded = round_up(n, flash->write_unit); /* <= l->chunk: chunk is whole units */
-        memcpy(buf, &src[off], n);
-        memset(&buf[n], 0xFF, padded - n);
-        if (flash->ops->program(flash->ctx, offset + off, buf, padded) != HDC_FLASH_OK) {
+        (void)memcpy(buf, &src[off], n);
+        (void)memset(&buf[n], 0xFF, padded - n);
+        if (flash->ops->program(flash->ctx, offset + off, buf, padded) != (int)HDC_FLASH_OK) {
             return HDC_STORE_E_IO;
         }
     }
     for (off = 0U; off < len; off += n) {
-        n = len - off < l->chunk ? len - off : l->chunk;
+        const uint32_t rest = len - off;
+        n = (rest < l->chunk) ? rest : l->chunk;
         padded = round_up(n, flash->write_unit);
-        if (flash->ops->read(flash->ctx, offset + off, buf, padded) != HDC_FLASH_OK) {
+        if (flash->ops->read(flash->ctx, offset + off, buf, padded) != (int)HDC_FLASH_OK) {
             return HDC_STORE_E_IO;
         }
         if (memcmp(buf, &src[off], n) != 0) {
@@ -265,10 +274,10 @@ hdc_store_status hdc_store_load_checked(const hdc_flash *flash, uint8_t *payload
     if (health != NULL) {
         *health = HDC_STORE_HEALTH_CORRUPT; /* until the slots say otherwise */
     }
-    if (!layout_of(flash, &l) || payload == NULL || length == NULL) {
+    if (!layout_of(flash, &l) || (payload == NULL) || (length == NULL)) {
         return HDC_STORE_E_ARG;
     }
-    if (check_both(flash, &l, ci, &newest) != HDC_FLASH_OK) {
+    if (check_both(flash, &l, ci, &newest) != (int)HDC_FLASH_OK) {
         return HDC_STORE_E_IO;
     }
     if (newest < 0) {
@@ -283,7 +292,7 @@ hdc_store_status hdc_store_load_checked(const hdc_flash *flash, uint8_t *payload
         return HDC_STORE_E_ARG;
     }
     if (flash->ops->read(flash->ctx, l.base[newest] + l.span, payload, ci[newest].length)
-        != HDC_FLASH_OK) {
+        != (int)HDC_FLASH_OK) {
         return HDC_STORE_E_IO;
     }
     /* The payload was read a second time: check that these bytes are the ones validated. */
@@ -306,7 +315,7 @@ static hdc_store_status erase_slot(const hdc_flash *flash, const layout *l, uint
 {
     uint32_t p;
     for (p = 0U; p < l->slot_pages; ++p) {
-        if (flash->ops->erase_page(flash->ctx, l->first_page[slot] + p) != HDC_FLASH_OK) {
+        if (flash->ops->erase_page(flash->ctx, l->first_page[slot] + p) != (int)HDC_FLASH_OK) {
             return HDC_STORE_E_IO;
         }
     }
@@ -318,23 +327,25 @@ hdc_store_status hdc_store_save(const hdc_flash *flash, const uint8_t *payload, 
     layout l;
     copy_info ci[2];
     uint8_t h[HEADER_BYTES];
-    uint32_t target, sequence;
+    uint32_t target;
+    uint32_t sequence;
     hdc_store_status st;
     int newest;
-    if (!layout_of(flash, &l) || payload == NULL || length > l.max_len) {
+    if (!layout_of(flash, &l) || (payload == NULL) || (length > l.max_len)) {
         return HDC_STORE_E_ARG; /* before any op: a refused save changes nothing */
     }
-    if (check_both(flash, &l, ci, &newest) != HDC_FLASH_OK) {
+    if (check_both(flash, &l, ci, &newest) != (int)HDC_FLASH_OK) {
         return HDC_STORE_E_IO;
     }
     /* Never over the newest valid copy; with none, into a slot without a copy if there is
      * one, so a damaged copy (all that is left of the saved set) survives a save that fails. */
     if (newest >= 0) {
-        target = newest == 0 ? 1U : 0U;
+        target = (newest == 0) ? (uint32_t)1U : (uint32_t)0U;
     } else {
-        target = ci[0].state == SLOT_DAMAGED && ci[1].state == SLOT_NO_COPY ? 1U : 0U;
+        target = ((ci[0].state == SLOT_DAMAGED) && (ci[1].state == SLOT_NO_COPY)) ? (uint32_t)1U
+                                                                                  : (uint32_t)0U;
     }
-    sequence = newest < 0 ? 1U : ci[newest].sequence + 1U; /* wraps, as seq_newer expects */
+    sequence = (newest < 0) ? 1U : (ci[newest].sequence + 1U); /* wraps, as seq_newer expects */
 
     /* Page by page from the first: the page with the magic goes first, so the stale copy in
      * the target slot is invalid from the first erase on. */
@@ -357,15 +368,17 @@ hdc_store_status hdc_store_save(const hdc_flash *flash, const uint8_t *payload, 
     }
     /* The new copy is in and checked: a damaged copy in the other slot is superseded, and
      * left there it would make every later load report RECOVERED. */
-    return ci[1U - target].state == SLOT_DAMAGED ? erase_slot(flash, &l, 1U - target)
-                                                 : HDC_STORE_OK;
+    return (ci[1U - target].state == SLOT_DAMAGED) ? erase_slot(flash, &l, 1U - target)
+                                                   : HDC_STORE_OK;
 }
 
 hdc_store_status hdc_store_erase(const hdc_flash *flash)
 {
     layout l;
     copy_info ci[2];
-    uint32_t order[2], i, p;
+    uint32_t order[2];
+    uint32_t i;
+    uint32_t p;
     int newest;
     if (!layout_of(flash, &l)) {
         return HDC_STORE_E_ARG;
@@ -374,19 +387,20 @@ hdc_store_status hdc_store_erase(const hdc_flash *flash)
      * the newest set or nothing, never a roll-back to the older set: first the header pages
      * of the older slot, then of the newest (now EMPTY), then the remaining pages. An
      * unreadable medium is still erased (a factory reset must not need a good medium). */
-    if (check_both(flash, &l, ci, &newest) != HDC_FLASH_OK) {
+    if (check_both(flash, &l, ci, &newest) != (int)HDC_FLASH_OK) {
         newest = 1;
     }
-    order[0] = newest == 0 ? 1U : 0U;
+    order[0] = (newest == 0) ? (uint32_t)1U : (uint32_t)0U;
     order[1] = 1U - order[0];
     for (i = 0U; i < 2U; ++i) {
-        if (flash->ops->erase_page(flash->ctx, l.first_page[order[i]]) != HDC_FLASH_OK) {
+        if (flash->ops->erase_page(flash->ctx, l.first_page[order[i]]) != (int)HDC_FLASH_OK) {
             return HDC_STORE_E_IO;
         }
     }
     for (i = 0U; i < 2U; ++i) {
         for (p = 1U; p < l.slot_pages; ++p) {
-            if (flash->ops->erase_page(flash->ctx, l.first_page[order[i]] + p) != HDC_FLASH_OK) {
+            if (flash->ops->erase_page(flash->ctx, l.first_page[order[i]] + p)
+                != (int)HDC_FLASH_OK) {
                 return HDC_STORE_E_IO;
             }
         }

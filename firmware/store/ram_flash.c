@@ -30,24 +30,25 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
 /* A 32-bit integer hash (the "lowbias32" finaliser): well-spread noise bytes from an index. */
 static uint32_t mix32(uint32_t x)
 {
-    x ^= x >> 16;
-    x *= 0x7FEB352DUL;
-    x ^= x >> 15;
-    x *= 0x846CA68BUL;
-    x ^= x >> 16;
-    return x;
+    uint32_t h = x;
+    h ^= h >> 16;
+    h *= 0x7FEB352DU;
+    h ^= h >> 15;
+    h *= 0x846CA68BU;
+    h ^= h >> 16;
+    return h;
 }
 
 static uint8_t noise(const hdc_ram_flash *rf, uint32_t addr)
 {
-    uint32_t seed = mix32(rf->erases * 0x9E3779B9UL + rf->programs);
+    uint32_t seed = mix32((rf->erases * 0x9E3779B9U) + rf->programs);
     return (uint8_t)(mix32(seed ^ addr) >> 8);
 }
 
 static bool in_range(const hdc_ram_flash *rf, uint32_t offset, uint32_t len)
 {
     /* written so that offset + len cannot overflow */
-    return offset <= rf->size && len <= rf->size - offset;
+    return (offset <= rf->size) && (len <= (rf->size - offset));
 }
 
 /* Counts one erase/program op against the cut. True: go ahead; false: the power goes now. */
@@ -66,14 +67,14 @@ static bool survives_op(hdc_ram_flash *rf)
 static int ram_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
 {
     const hdc_ram_flash *rf = (const hdc_ram_flash *)ctx;
-    if (rf == NULL || !rf->powered) {
+    if ((rf == NULL) || !rf->powered) {
         return HDC_FLASH_E_IO;
     }
-    if (!in_range(rf, offset, len) || (dst == NULL && len > 0U)) {
+    if (!in_range(rf, offset, len) || ((dst == NULL) && (len > 0U))) {
         return HDC_FLASH_E_RANGE;
     }
     if (len > 0U) {
-        memcpy(dst, &rf->mem[offset], len);
+        (void)memcpy(dst, &rf->mem[offset], len);
     }
     return HDC_FLASH_OK;
 }
@@ -81,18 +82,20 @@ static int ram_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
 static int ram_erase_page(void *ctx, uint32_t page)
 {
     hdc_ram_flash *rf = (hdc_ram_flash *)ctx;
-    uint32_t base, half, i;
-    if (rf == NULL || !rf->powered) {
+    uint32_t base;
+    uint32_t half;
+    uint32_t i;
+    if ((rf == NULL) || !rf->powered) {
         return HDC_FLASH_E_IO;
     }
-    if (rf->page_size == 0U || page >= rf->size / rf->page_size) {
+    if ((rf->page_size == 0U) || (page >= (rf->size / rf->page_size))) {
         return HDC_FLASH_E_RANGE;
     }
     base = page * rf->page_size;
     if (!survives_op(rf)) {
         if (rf->tear) {
             half = rf->page_size / 2U;
-            memset(&rf->mem[base], 0xFF, half);
+            (void)memset(&rf->mem[base], 0xFF, half);
             for (i = half; i < rf->page_size; ++i) {
                 rf->mem[base + i] = (uint8_t)(rf->mem[base + i] | noise(rf, base + i));
             }
@@ -100,7 +103,7 @@ static int ram_erase_page(void *ctx, uint32_t page)
         }
         return HDC_FLASH_E_IO;
     }
-    memset(&rf->mem[base], 0xFF, rf->page_size);
+    (void)memset(&rf->mem[base], 0xFF, rf->page_size);
     rf->erases++;
     return HDC_FLASH_OK;
 }
@@ -108,14 +111,17 @@ static int ram_erase_page(void *ctx, uint32_t page)
 static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t len)
 {
     hdc_ram_flash *rf = (hdc_ram_flash *)ctx;
-    uint32_t i, done, torn_end;
-    if (rf == NULL || !rf->powered) {
+    uint32_t i;
+    uint32_t done;
+    uint32_t torn_end;
+    if ((rf == NULL) || !rf->powered) {
         return HDC_FLASH_E_IO;
     }
-    if (!in_range(rf, offset, len) || (src == NULL && len > 0U)) {
+    if (!in_range(rf, offset, len) || ((src == NULL) && (len > 0U))) {
         return HDC_FLASH_E_RANGE;
     }
-    if (rf->write_unit == 0U || offset % rf->write_unit != 0U || len % rf->write_unit != 0U) {
+    if ((rf->write_unit == 0U) || ((offset % rf->write_unit) != 0U)
+        || ((len % rf->write_unit) != 0U)) {
         return HDC_FLASH_E_ALIGN;
     }
     for (i = 0U; i < len; ++i) {
@@ -124,9 +130,9 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
         }
     }
     if (!survives_op(rf)) {
-        if (rf->tear && len > 0U) {
+        if (rf->tear && (len > 0U)) {
             done = (len / rf->write_unit / 2U) * rf->write_unit;
-            memcpy(&rf->mem[offset], src, done);
+            (void)memcpy(&rf->mem[offset], src, done);
             torn_end = done + rf->write_unit;
             for (i = done; i < torn_end; ++i) {
                 rf->mem[offset + i] = (uint8_t)(rf->mem[offset + i] & noise(rf, offset + i));
@@ -136,7 +142,7 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
         return HDC_FLASH_E_IO;
     }
     if (len > 0U) {
-        memcpy(&rf->mem[offset], src, len);
+        (void)memcpy(&rf->mem[offset], src, len);
     }
     rf->programs++;
     return HDC_FLASH_OK;
@@ -145,13 +151,13 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
 bool hdc_ram_flash_init(hdc_ram_flash *rf, hdc_flash *flash, uint32_t page_size,
                         uint32_t page_count, uint32_t write_unit)
 {
-    if (rf == NULL || flash == NULL || page_size == 0U || page_count == 0U || write_unit == 0U
-        || page_size % write_unit != 0U
-        || page_count > (uint32_t)HDC_RAM_FLASH_MAX_BYTES / page_size) {
+    if ((rf == NULL) || (flash == NULL) || (page_size == 0U) || (page_count == 0U)
+        || (write_unit == 0U) || ((page_size % write_unit) != 0U)
+        || (page_count > ((uint32_t)HDC_RAM_FLASH_MAX_BYTES / page_size))) {
         return false;
     }
-    memset(rf, 0, sizeof *rf);
-    memset(rf->mem, 0xFF, sizeof rf->mem);
+    (void)memset(rf, 0, sizeof(*rf));
+    (void)memset(rf->mem, 0xFF, sizeof(rf->mem));
     rf->size = page_size * page_count;
     rf->ops_left = -1;
     rf->tear = false;
@@ -175,6 +181,6 @@ void hdc_ram_flash_cut_after(hdc_ram_flash *rf, int32_t n, bool tear)
         return;
     }
     rf->powered = true;
-    rf->ops_left = n < 0 ? -1 : n;
+    rf->ops_left = (n < 0) ? -1 : n;
     rf->tear = tear;
 }

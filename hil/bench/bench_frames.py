@@ -15,7 +15,8 @@ class PlantFrames:
     """The plant side's frames of one cycle, in order: in task cycles the force reading and the
     set-point (the normal axis is force controlled, Section 5), then one measurement per
     joint; through the codec's positional encoders, so the hot loop builds no dict per frame.
-    Shared by the lockstep and the real-time bench."""
+    All four are cycle-bound: they carry the protocol's cycle, so the caller opens the cycle
+    first (Protocol.open_cycle(k)). Shared by the lockstep and the real-time bench."""
 
     def __init__(self, proto: Protocol) -> None:
         self._force = proto.encoder("FORCE_MEAS")

@@ -3,7 +3,7 @@ bus, the drive on the other, in lockstep.
 
 Per joint cycle k the bench (playing plant, force sensor, host and cycle master) sends the
 measurements of cycle k (JOINT1/2_MEAS; in task cycles also FORCE_MEAS and TASK_SETPOINT),
-then SYNC(k), waits for the drive's TORQUE_CMD(k), and integrates the plant over one joint
+each carrying k (the protocol's cycle-bound rule: Protocol.open_cycle), then SYNC(k), waits for the drive's TORQUE_CMD(k), and integrates the plant over one joint
 period with the torque the timing model says is applied: TORQUE_CMD(k) during cycle k+1
 (the next period), plus BenchTiming.torque_delay_cycles, configurable. Simulated time only: no wall clock enters the result, so a run is
 deterministic and faster than real time. The loop only knows its python-can Bus; whether the
@@ -189,6 +189,8 @@ class Bench:
         """Send cycle k's frames and get the drive's answer (None: lost)."""
         self._in_cycle = 0
         k = self._cycle % SYNC_MODULUS
+        # the cycle-bound frames of cycle k carry k (counter, CRC epoch; the set-point whole)
+        self.proto.open_cycle(k)
         # one sensor reading per cycle: what is sent is what is recorded (noise, differencing)
         m = self.measurement = self.plant.measure()
         if command is not None:

@@ -115,6 +115,7 @@ class PlantNode:
         k = 0
         while not self._stop.is_set():
             cycle = k % SYNC_MODULUS
+            self.proto.open_cycle(cycle)   # the frames of this cycle carry it (cycle-bound)
             m = self.plant.measure()
             if cycle % self.ratio == 0:
                 self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})

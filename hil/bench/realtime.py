@@ -331,6 +331,7 @@ class RealtimeBench:
             task_frames = k % ratio == 0 or (k - last_task_k) % SYNC_MODULUS >= ratio
             if task_frames:
                 last_task_k = k
+            proto.open_cycle(k)   # the answers to SYNC(k) are the frames of cycle k
             try:
                 if command is not None:
                     bits += self._send(self._command(command))

@@ -1,7 +1,8 @@
 """Wire impairments between the bench and its bus: frames dropped, held a cycle, sent twice,
 replayed, corrupted or swapped, by frame name and rate, and a measurement delay in joint
 cycles. The first users are the campaigns (issue 13: measurement delay, lost and late frames
-as sample parameters), the base of the fault-injection bench (issue 14).
+as sample parameters) and the fault-injection bench (issue 14, hil.faults, which watches the
+layer through a WireObserver to run a twin drive on the wire without the faults).
 
     faults = WireFaults.from_dict({"drop": {"FORCE_MEAS": 0.01}, "late": {"JOINT1_MEAS": 0.02},
                                    "measurement_delay_cycles": 1, "seed": 7})
@@ -18,15 +19,21 @@ sends, not wall time.
 
 Deterministic: each named frame id draws from its own numpy Generator seeded with (seed, id),
 one row of uniforms per frame whatever the rates, so the same seed and traffic give the same
-impairments, naming another frame does not move this one's, and `drop` and `corrupt` at the
-same rate and seed hit the same frames (the tests compare the two). By default impairments
-start after the drive first reports RUNNING (the task's t = 0): a pre-roll fault only keeps
-the drive from arming (ARM wants fresh streams), which is not what a campaign asks about.
-The measurement delay starts then too, so the drive goes d cycles without the delayed frames
-at t = 0: a joint delay beyond the drive's meas_hold_max faults it there (MEAS_LOST). From
-the first frame ("first_frame") a joint delay has no such gap, but a FORCE_MEAS delay that
-is not a whole number of task periods keeps START from ever taking effect (it wants a force
-reading fresh in the task cycle itself)."""
+impairments, naming another frame does not move this one's, and `drop`, `corrupt` and
+`replay` at the same rate and seed hit the same frames (the tests compare them). By default
+impairments start after the drive first reports RUNNING (the task's t = 0): a pre-roll fault
+only keeps the drive from arming (ARM wants fresh streams), which is not what a campaign asks
+about.
+
+The measurement delay is the sensor's latency, not the wire's: from the same instant on, the
+frame sent in cycle k carries the reading of its id from cycle k - d (for a frame not sent
+every cycle, the latest at least d cycles old: a FORCE_MEAS delay rounds up to whole task
+periods), in its own header -- counter, the cycle a cycle-bound frame carries, its CRC
+corrected for the new bytes (CRC-8 is linear) -- because the protocol's cycle-bound frames
+count only in their own cycle (protocol/README.md): a frame held on the wire for a cycle is
+a late frame, which the drive refuses. Readings are kept from the first frame, so at t = 0
+the drive gets d-cycle-old readings at once (from "first_frame", the first d cycles have none
+and their frames are not sent)."""
 from __future__ import annotations
 
 import copy
@@ -38,14 +45,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import accumulate
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import can
 import numpy as np
 
 import drivecore
 from protocol.codec import RUNNING, FrameLayout, e2e_config, load_database
-from protocol.e2e import check_profile2_crc
+from protocol.e2e import CRC8H2F_TABLE, check_profile2_crc
 from protocol.frame_layout import frame_layouts
 from protocol.parameter_table import load_faults
 
@@ -56,16 +63,19 @@ from hil.bench.sync_bus import SynchronousBus
 from hil.scenario import Scenario
 
 __all__ = ["ACTIVE_FROM", "FAULT_KINDS", "MEASUREMENT_FRAMES", "FaultRate", "FaultRun",
-           "Injection", "WireFaultBus", "WireFaults", "fault_names", "last_drive_status",
-           "run_loopback_with_faults"]
+           "Injection", "WireFaultBus", "WireFaults", "WireObserver", "fault_names",
+           "last_drive_status", "run_loopback_with_faults"]
 
 # What a fault does to a frame of its id (one fault at most per frame):
 #   drop       the frame is lost
-#   late       held, delivered right after the next SYNC: the drive sees it one cycle late
+#   late       held, delivered right after the next SYNC: the drive sees it one cycle late (a
+#              SYNC itself: after the SYNC that follows it)
 #   duplicate  sent twice in a row
-#   replay     replaced by the frame of its id sent replay_age frames earlier
+#   replay     replaced by the frame of its id sent replay_age frames earlier (none sent that
+#              long ago yet: replaced by nothing, counted as a drop)
 #   corrupt    one payload bit flipped (any of DLC x 8; the E2E CRC-8 catches every single one)
-#   reorder    sent after the next frame of the same cycle (not swapped if SYNC comes next)
+#   reorder    sent after the next frame of the same cycle (not swapped if SYNC comes next; a
+#              SYNC is never reordered: nothing of its cycle comes after it)
 FAULT_KINDS = ("drop", "late", "duplicate", "replay", "corrupt", "reorder")
 # frames the measurement delay holds by default: the plant's sensor streams
 MEASUREMENT_FRAMES = ("JOINT1_MEAS", "JOINT2_MEAS", "FORCE_MEAS")
@@ -202,6 +212,7 @@ class Injection(NamedTuple):
     cycle: int      # the bench cycle the frame belongs to (SYNCs the bench sent before it)
     kind: str       # a FAULT_KINDS entry, or "delay"
     frame: str
+    origin: int = -1  # the bench cycle of what it carries: a replay's earlier frame; else cycle
 
 
 _BLOCK = 256   # uniforms drawn per numpy call: one call per 256 frames of an id, not per frame
@@ -211,7 +222,8 @@ class _Stream:
     """One named frame id: its kinds on [0, 1) by cumulative rate, its random stream, its
     delay and the payloads a replay takes from."""
 
-    __slots__ = ("name", "kinds", "cuts", "delay", "rng", "rows", "at", "history")
+    __slots__ = ("name", "kinds", "cuts", "delay", "rng", "rows", "at", "history", "readings",
+                 "own_bytes")
 
     def __init__(self, name: str, frame_id: int, shares: list[tuple[str, float]], delay: int,
                  replay_age: int, seed: int) -> None:
@@ -222,7 +234,12 @@ class _Stream:
         self.rng = np.random.default_rng([seed, frame_id])
         self.rows: list[list[float]] = []
         self.at = 0
-        self.history: deque[bytearray] = deque(maxlen=replay_age)
+        self.history: deque[tuple[int, bytearray]] = deque(maxlen=replay_age)  # (cycle, data)
+        # the measurement delay: (cycle, payload) of the frames sent, the oldest needed first
+        self.readings: deque[tuple[int, bytes]] = deque()
+        # bytes a delayed frame keeps of its own: the cycle a cycle-bound frame carries
+        at = _layouts()[name].e2e.cycle_stamp_byte
+        self.own_bytes: tuple[int, ...] = (at, at + 1) if at else ()
 
     def draw(self) -> tuple[str | None, float]:
         """This frame's fault (None: none) and a uniform for where a corruption lands; one
@@ -234,8 +251,8 @@ class _Stream:
         i = bisect_right(self.cuts, u)
         return (self.kinds[i] if i < len(self.kinds) else None), where
 
-    def earlier(self) -> bytearray | None:
-        """The payload sent replay_age frames before this one, if there was one."""
+    def earlier(self) -> tuple[int, bytearray] | None:
+        """(cycle, payload) of the frame sent replay_age frames before this one, if any."""
         h = self.history
         return h[0] if len(h) == h.maxlen else None
 
@@ -247,15 +264,33 @@ def _with_data(msg: can.Message, data: bytearray) -> can.Message:
     return out
 
 
+class WireObserver(Protocol):
+    """Told of every frame the bench sends, for a twin that must see the wire without the
+    faults (hil.faults). `reference(msg, injection)`: in send order, when the frame passes the
+    layer, what a wire without its fault delivers now -- the frame (unimpaired, duplicated or
+    reordered: once, in order), or None (dropped, corrupted, replayed, late: the reference of
+    a frame that must have no effect is its loss); the measurement delay is not a fault, so
+    the delayed frame is its own reference. `delivered(msg, injection)`: just before a frame
+    goes to the inner bus, with the fault it carries (None for an intact frame, the first copy
+    of a duplicate, the partner of a reorder)."""
+
+    def reference(self, msg: can.Message | None, injection: Injection | None) -> None: ...
+
+    def delivered(self, msg: can.Message, injection: Injection | None) -> None: ...
+
+
 class WireFaultBus(can.BusABC):
     """The bench's bus with the impairments of `faults` between the bench and `bus` (which
     this one shuts down with itself). Counters: `counts[(kind, frame)]`, `report()`, and every
     impaired frame in `events`; `running_cycle` is the bench cycle the drive first reported
-    RUNNING on (the record's t = 0), None before."""
+    RUNNING on (the record's t = 0), None before. `observer` (WireObserver) is told of every
+    frame the bench sends."""
 
-    def __init__(self, bus: can.BusABC, faults: WireFaults, **kwargs: Any) -> None:
+    def __init__(self, bus: can.BusABC, faults: WireFaults, *,
+                 observer: WireObserver | None = None, **kwargs: Any) -> None:
         self.inner = bus
         self.faults = faults
+        self.observer = observer
         layouts = _layouts()
         self._sync_id = layouts["SYNC"].frame_id
         torque = layouts["TORQUE_CMD"]
@@ -274,7 +309,8 @@ class WireFaultBus(can.BusABC):
         self._active = faults.active_from == "first_frame"
         self.running_cycle: int | None = None
         self.syncs = 0
-        self._held: list[tuple[int, bool, can.Message]] = []   # (due at syncs, rx?, frame)
+        # late frames: (due at syncs, rx?, frame, its injection)
+        self._held: list[tuple[int, bool, can.Message, Injection | None]] = []
         self._rx_ready: deque[can.Message] = deque()
         # a frame waiting for its reorder partner, per direction (False: tx, True: rx)
         self._swap: dict[bool, tuple[_Stream, can.Message] | None] = {False: None, True: None}
@@ -362,9 +398,12 @@ class WireFaultBus(can.BusABC):
                    if (k == kind if kind is not None else k != DELAY))
 
     # ----------------------------------------------------------------- the layer
-    def _count(self, kind: str, stream: _Stream, rx: bool) -> None:
+    def _count(self, kind: str, stream: _Stream, rx: bool, origin: int | None = None) -> Injection:
         self.counts[(kind, stream.name)] += 1
-        self.events.append(Injection(self.syncs - int(rx), kind, stream.name))  # rx: after its SYNC
+        cycle = self.syncs - int(rx)        # rx: after its SYNC
+        injection = Injection(cycle, kind, stream.name, cycle if origin is None else origin)
+        self.events.append(injection)
+        return injection
 
     def _watch(self, msg: can.Message) -> None:
         """The first intact TORQUE_CMD that reports RUNNING: t = 0, and the faults start."""
@@ -379,14 +418,27 @@ class WireFaultBus(can.BusABC):
 
     def _pass(self, msg: can.Message, rx: bool, timeout: float | None) -> None:
         """One frame from the bench (rx False) or from the bus (rx True) through the layer."""
-        stream = self._streams.get(msg.arbitration_id) if self._active else None
+        stream = self._streams.get(msg.arbitration_id)
+        if stream is not None and stream.delay:
+            delayed = self._delayed(stream, msg, rx)
+            if delayed is None:
+                if not rx:
+                    self._reference(None, None)
+                return      # no reading that old yet: the frame is not sent
+            msg = delayed
+        if not self._active:
+            stream = None
         partner = self._swap[rx]
         if stream is None:
+            if not rx:
+                self._reference(msg, None)
             self._out(msg, rx, timeout)
         else:
             kind, where = stream.draw() if stream.kinds else (None, 0.0)
-            if kind == "reorder" and partner is not None:
-                kind = None     # one frame waits for a partner at a time
+            origin = -1
+            if kind == "reorder" and (partner is not None or msg.arbitration_id == self._sync_id):
+                kind = None     # one frame waits for a partner at a time; nothing of a cycle
+                                # comes after its SYNC
             frames = [msg]
             if kind == "drop":
                 frames = []
@@ -403,45 +455,78 @@ class WireFaultBus(can.BusABC):
             elif kind == "replay":
                 earlier = stream.earlier()
                 if earlier is not None:
-                    frames = [_with_data(msg, earlier)]
+                    origin, old = earlier
+                    frames = [_with_data(msg, old)]
                 else:
-                    kind = None     # nothing sent long enough ago yet
+                    kind, frames = "drop", []   # nothing sent that long ago: replaced by nothing
             elif kind == "late":
                 frames = []
-                self._held.append((self.syncs + 1 + stream.delay, rx, msg))
-                if stream.delay:
-                    self._count(DELAY, stream, rx)
             elif kind == "reorder":
                 frames = []
                 self._swap[rx] = (stream, msg)
-            stream.history.append(bytearray(msg.data))
-            if kind is not None and kind != "reorder":
-                self._count(kind, stream, rx)
-            for f in frames:
-                self._emit(stream, f, rx, timeout)
+            now = self.syncs - int(rx)
+            stream.history.append((now, bytearray(msg.data)))
+            injection = self._count(kind, stream, rx, origin if kind == "replay" else now) \
+                if kind not in (None, "reorder") else None
+            if not rx:      # what a wire without this fault would deliver now
+                self._reference(msg if kind in (None, "duplicate", "reorder") else None, injection)
+            if kind == "late":
+                # after the next SYNC: for a SYNC itself, the one after it
+                due = self.syncs + 1 + int(not rx and msg.arbitration_id == self._sync_id)
+                self._held.append((due, rx, msg, injection))
+            for i, f in enumerate(frames):
+                self._out(f, rx, timeout, injection if kind != "duplicate" or i else None)
         if partner is not None:     # the frame that waited goes after this one
             self._swap[rx] = None
-            self._count("reorder", partner[0], rx)
-            self._emit(partner[0], partner[1], rx, timeout)
+            self._out(partner[1], rx, timeout, self._count("reorder", partner[0], rx))
+
+    def _delayed(self, stream: _Stream, msg: can.Message, rx: bool) -> can.Message | None:
+        """The measurement delay: this frame with the reading of its id that is `delay` cycles
+        old (the latest at least that old, for a frame not sent every cycle), or None when
+        there is none yet. Its own header stays -- counter, the cycle it carries, its CRC
+        corrected for the new bytes -- so the frame is as fresh as the one it replaces: the
+        sensor is late, not the wire. Readings are kept from the first frame; before the
+        faults start the frame passes as it is."""
+        now = self.syncs - int(rx)
+        stream.readings.append((now, bytes(msg.data)))
+        if not self._active:
+            return msg
+        old = None
+        while stream.readings and stream.readings[0][0] <= now - stream.delay:
+            old = stream.readings.popleft()
+        if old is not None:         # the newest old enough stays for the next frame
+            stream.readings.appendleft(old)
+        self._count(DELAY, stream, rx)
+        if old is None:
+            return None
+        own, reading = bytes(msg.data), old[1]
+        if len(own) < 2 or len(reading) != len(own):
+            return msg
+        data = bytearray(reading)
+        data[1] = (reading[1] & 0xF0) | (own[1] & 0x0F)     # its own counter ...
+        for i in stream.own_bytes:                           # ... and the cycle it carries
+            data[i] = own[i]
+        data[0] = own[0] ^ _crc_of_difference(bytes(a ^ b for a, b in zip(data[1:], own[1:])))
+        return msg if data == own else _with_data(msg, data)
 
     def _unswapped(self, rx: bool, timeout: float | None) -> None:
         """A frame waiting for a reorder partner that will not come goes out as it was."""
         waiting = self._swap[rx]
         if waiting is not None:
             self._swap[rx] = None
-            self._emit(waiting[0], waiting[1], rx, timeout)
+            self._out(waiting[1], rx, timeout)
 
-    def _emit(self, stream: _Stream, msg: can.Message, rx: bool, timeout: float | None) -> None:
-        if stream.delay:
-            self._held.append((self.syncs + stream.delay, rx, msg))
-            self._count(DELAY, stream, rx)
-        else:
-            self._out(msg, rx, timeout)
+    def _reference(self, msg: can.Message | None, injection: Injection | None) -> None:
+        if self.observer is not None:
+            self.observer.reference(msg, injection)
 
-    def _out(self, msg: can.Message, rx: bool, timeout: float | None) -> None:
+    def _out(self, msg: can.Message, rx: bool, timeout: float | None,
+             injection: Injection | None = None) -> None:
         if rx:
             self._rx_ready.append(msg)
         else:
+            if self.observer is not None:
+                self.observer.delivered(msg, injection)
             self.inner.send(msg, timeout)
 
     def _release(self, timeout: float | None) -> None:
@@ -451,8 +536,18 @@ class WireFaultBus(can.BusABC):
         due = [h for h in self._held if h[0] <= self.syncs]
         if due:
             self._held = [h for h in self._held if h[0] > self.syncs]
-            for _, rx, msg in due:
-                self._out(msg, rx, timeout)
+            for _, rx, msg, injection in due:
+                self._out(msg, rx, timeout, injection)
+
+
+def _crc_of_difference(diff: bytes) -> int:
+    """What changing bytes 1.. of a frame by `diff` (XOR) does to its profile-2 CRC: the
+    CRC-8 is linear, so the change is the CRC of the difference (and of a data ID left as it
+    was, a zero byte) with a zero start value and no final XOR."""
+    crc = 0
+    for byte in diff + b"\0":
+        crc = CRC8H2F_TABLE[crc ^ byte]
+    return crc
 
 
 # --------------------------------------------------------------------------- runs

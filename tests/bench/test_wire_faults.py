@@ -12,7 +12,7 @@ import pytest
 
 import drivecore
 from protocol.codec import RUNNING, E2EStatus, FrameRejected, Protocol
-from protocol.e2e import profile2_crc
+from protocol.e2e import check_profile2_crc, cycle_fold, profile2_crc
 
 from hil.bench.firmware_config import firmware_config
 from hil.bench.in_process_drive import InProcessDrive
@@ -28,6 +28,7 @@ PROTO = Protocol()
 ID = {name: PROTO.layout(name).frame_id for name in
       ("SYNC", "JOINT1_MEAS", "JOINT2_MEAS", "FORCE_MEAS", "TASK_SETPOINT", "TORQUE_CMD")}
 NAME = {v: k for k, v in ID.items()}
+J1_IDS = PROTO.sender("JOINT1_MEAS").config.data_ids
 # the synthetic traffic writes its cycle number into every frame: signal, scale
 ORIGIN = {"SYNC": ("cycle", 1), "JOINT1_MEAS": ("position", 1e-3),
           "JOINT2_MEAS": ("position", 1e-3), "FORCE_MEAS": ("fx", 0.1),
@@ -145,19 +146,22 @@ def test_late_frame_reaches_the_drive_right_after_its_sync() -> None:
     assert bus.report() == {"late": {"JOINT1_MEAS": 40}}
 
 
-def test_measurement_delay_holds_every_named_frame_whole_cycles() -> None:
+def test_measurement_delay_sends_old_readings_in_fresh_frames() -> None:
     d = 3
     bus, node, _, _ = run_traffic({"measurement_delay_cycles": d,
                                    "delay_frames": ["JOINT1_MEAS", "FORCE_MEAS"],
                                    "active_from": "first_frame"})
-    # the drive sees cycle k's frame in cycle k + d, before SYNC(k + d) (the last ones after
-    # the last SYNC); those of the last d - 1 cycles are still on hold
-    assert arrivals(node.seen, "JOINT1_MEAS") == [(k, k + d) for k in range(41 - d)]
-    assert arrivals(node.seen, "FORCE_MEAS") == [(k, k + d) for k in range(0, 41 - d, 2)]
+    # the frame sent in cycle k carries the reading of cycle k - d (none in the first d cycles:
+    # nothing is sent then); FORCE_MEAS, every second cycle, the latest at least 3 cycles old
+    assert arrivals(node.seen, "JOINT1_MEAS") == [(k, k + d) for k in range(40 - d)]
+    assert arrivals(node.seen, "FORCE_MEAS") == [(k - 4, k) for k in range(4, 40, 2)]
     assert arrivals(node.seen, "JOINT2_MEAS") == [(k, k) for k in range(40)]
     assert arrivals(node.seen, "TASK_SETPOINT") == [(k, k) for k in range(0, 40, 2)]
     assert bus.report() == {"delay": {"FORCE_MEAS": 20, "JOINT1_MEAS": 40}}
     assert bus.injected() == 0       # a delay is a property of the wire, not a fault
+    # the sensor is late, not the frame: a receiver that follows the cycle takes every one
+    receiver = Protocol()
+    assert all(receiver.decode_values(m).status.usable for m in node.seen)
 
 
 def test_late_and_delay_add_up() -> None:
@@ -179,14 +183,14 @@ def test_duplicate_sends_the_same_frame_twice_in_a_row() -> None:
 def test_replay_sends_an_earlier_frame_of_the_id_instead() -> None:
     bus, node, sent, _ = run_traffic({"replay": {"JOINT2_MEAS": 1.0}, "replay_age": 3,
                                    "active_from": "first_frame"})
-    # the first three have nothing that old to replay and pass; then frame k carries k - 3
-    assert [c for c, _ in arrivals(node.seen, "JOINT2_MEAS")] == \
-        [0, 1, 2] + [k - 3 for k in range(3, 40)]
-    assert bus.report() == {"replay": {"JOINT2_MEAS": 37}}
+    # the first three have nothing that old to replay them with: lost; then frame k carries
+    # k - 3 (so replay hits the frames drop does, and the drive must do the same with both)
+    assert [c for c, _ in arrivals(node.seen, "JOINT2_MEAS")] == [k - 3 for k in range(3, 40)]
+    assert bus.report() == {"drop": {"JOINT2_MEAS": 3}, "replay": {"JOINT2_MEAS": 37}}
     # a replay is a genuine earlier frame: its CRC holds, only its counter is old
     seen = [m for m in node.seen if m.arbitration_id == ID["JOINT2_MEAS"]]
     want = [m for m in sent if m.arbitration_id == ID["JOINT2_MEAS"]]
-    assert wire(seen[3:]) == wire(want[:-3])
+    assert wire(seen) == wire(want[:-3])
 
 
 def test_corrupt_flips_one_bit_and_the_crc_catches_it() -> None:
@@ -197,16 +201,23 @@ def test_corrupt_flips_one_bit_and_the_crc_catches_it() -> None:
     assert len(seen) == len(want) == 300
     flipped = set()
     receiver = Protocol()
-    for a, b in zip(want, seen):
+    for k, (a, b) in enumerate(zip(want, seen)):
         diff = int.from_bytes(bytes(a.data), "little") ^ int.from_bytes(bytes(b.data), "little")
         assert bin(diff).count("1") == 1
         flipped.add(diff.bit_length() - 1)
+        receiver.open_cycle(k)          # the receiver knows the cycle, as the drive does
         with pytest.raises(FrameRejected) as rejected:
             receiver.decode_values(b)
-        assert rejected.value.status == E2EStatus.WRONG_CRC
+        # WRONG_CRC, unless the flip happens to give the CRC of this frame 16 cycles earlier
+        # (its epoch's): then it is refused as stale (a few bit positions at some epochs)
+        stale = check_profile2_crc(bytes(b.data), J1_IDS[b.data[1] & 0x0F] ^ cycle_fold(k - 16))
+        assert rejected.value.status == (E2EStatus.WRONG_SEQUENCE if stale else E2EStatus.WRONG_CRC)
     assert len(flipped) > 48       # the flips land all over the 64 bits, CRC byte included
     # the bench's own frames (what it logs) were not flipped in place
-    assert all(Protocol().decode_values(m).status == E2EStatus.INITIAL for m in want)
+    for k, m in enumerate(want):
+        fresh = Protocol()
+        fresh.open_cycle(k)
+        assert fresh.decode_values(m).status == E2EStatus.INITIAL
     assert bus.report() == {"corrupt": {"JOINT1_MEAS": 300}}
 
 
@@ -391,22 +402,25 @@ def test_all_force_frames_lost_fault_the_drive_to_zero_torque(scenario) -> None:
 
 
 class Resealed(can.BusABC):
-    """A bus that recomputes every frame's E2E CRC on its way in: what a drive that ignored
-    the CRC would see. The check of the test itself: a corruption must reach the value."""
+    """A bus that recomputes every frame's E2E CRC on its way in (for the cycle it is of: the
+    SYNCs passed so far, the bench counts from 0): what a drive that ignored the CRC would
+    see. The check of the test itself: a corruption must reach the value."""
 
     def __init__(self, inner: can.BusABC) -> None:
         self.inner = inner
         self._ids = {PROTO.layout(n).frame_id: PROTO.sender(n).config.data_ids
                      for n in ("FORCE_MEAS",)}
+        self.cycle = 0
         super().__init__(channel="resealed")
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         ids = self._ids.get(msg.arbitration_id)
         if ids is not None:
             data = bytearray(msg.data)
-            data[0] = profile2_crc(data[1:], ids[data[1] & 0x0F])
+            data[0] = profile2_crc(data[1:], ids[data[1] & 0x0F] ^ cycle_fold(self.cycle))
             msg = can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
                               dlc=msg.dlc, data=data)
+        self.cycle += msg.arbitration_id == ID["SYNC"]
         self.inner.send(msg, timeout)
 
     def recv(self, timeout: float | None = None) -> can.Message | None:
@@ -460,3 +474,26 @@ def test_a_one_cycle_measurement_delay_still_completes_the_task(scenario) -> Non
     # every cycle's after t = 0, and the bench's closing one (DISABLE)
     assert run.injected["delay"]["JOINT1_MEAS"] == len(rec.t)
     assert rec.drive_e2e_errors == 0      # a steady delay loses and repeats nothing
+
+
+@pytest.mark.parametrize("frame, age", [("JOINT1_MEAS", 16), ("JOINT1_MEAS", 15),
+                                        ("FORCE_MEAS", 16), ("TASK_SETPOINT", 16)])
+def test_a_replayed_measurement_is_refused_like_a_lost_one(scenario, frame, age) -> None:
+    """Issue 14: a measurement replayed 16 frames later passed the drive's E2E check (the 4-bit
+    counter wraps) and was acted on; 15 later it passed as "one lost". The frames are
+    cycle-bound now: each replay fails its CRC's fold or its cycle window and is counted, and
+    the torques are those of a run that lost the same frames (replay, drop and corrupt hit the
+    same frames at one rate and seed)."""
+    rate = {frame: 0.05}
+    drop = run_loopback_with_faults(scenario, VARIANTS[0],
+                                    WireFaults.from_dict({"drop": rate, "seed": 0}))
+    bad = run_loopback_with_faults(scenario, VARIANTS[0],
+                                   WireFaults.from_dict({"replay": rate, "seed": 0,
+                                                         "replay_age": age}))
+    replayed = bad.injected["replay"][frame]
+    lost = bad.injected.get("drop", {}).get(frame, 0)      # nothing that old to replay yet
+    assert [e.cycle for e in bad.events] == [e.cycle for e in drop.events]
+    assert replayed + lost == drop.injected["drop"][frame] and replayed >= 5
+    assert drop.record.stop_reason == bad.record.stop_reason == "completed"
+    assert bad.record.drive_e2e_errors == replayed and drop.record.drive_e2e_errors == 0
+    assert np.array_equal(bad.record.tau_cmd, drop.record.tau_cmd)

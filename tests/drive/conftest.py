@@ -50,9 +50,11 @@ class DriveHarness:
 
     def cycle_frames(self, *, joints: tuple[int, ...] = (0, 1), force: bool | None = None,
                      f_d: float = 10.0, v_d: float = 0.2) -> list[Any]:
-        """One joint cycle: measurements (and task frames on task cycles), then SYNC."""
+        """One joint cycle: measurements (and task frames on task cycles, each carrying the
+        cycle: they are cycle-bound), then SYNC."""
         ratio = int(self.drive.drive.cfg.joint_ratio)
         task_cycle = self.cycle % ratio == 0
+        self.host.open_cycle(self.cycle % 60000)
         if force if force is not None else task_cycle:
             self.send("FORCE_MEAS", fx=0.0, fy=10.0)
         if task_cycle:

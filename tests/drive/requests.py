@@ -40,8 +40,10 @@ def param(h: Any, op: str, param_id: int = 0, value: float = 0.0) -> dict[str, A
 
 def cycle(h: Any, setpoint: bool = False, skip: int = 0) -> list[Any]:
     """One joint cycle of a plant that keeps measuring (in task cycles the force, and the
-    host's set-point if `setpoint`), then SYNC; `skip` lost SYNC periods before it."""
+    host's set-point if `setpoint`), then SYNC; `skip` lost SYNC periods before it. The
+    frames carry their cycle (they are cycle-bound): the plant's, lost SYNCs or not."""
     h.cycle += skip
+    h.host.open_cycle(h.cycle % 60000)
     if h.cycle % int(h.drive.drive.cfg.joint_ratio) == 0:
         h.send("FORCE_MEAS", fx=0.0, fy=10.0)
         if setpoint:

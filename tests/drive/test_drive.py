@@ -109,6 +109,7 @@ def test_sync_timeout_faults_and_commands_zero(harness):
 
 
 def test_setpoint_with_another_selection_is_refused(harness):
+    harness.send("SYNC", cycle=0)          # the drive judges cycle-bound frames once it has one
     before = harness.drive.drive.value_rejects
     harness.send("TASK_SETPOINT", force_axes=1, f_d=10.0, v_d=0.1)
     assert harness.drive.drive.value_rejects == before + 1

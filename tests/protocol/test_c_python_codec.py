@@ -7,7 +7,7 @@ import random
 import can
 import pytest
 
-from protocol.codec import E2E_SIGNALS, E2EStatus, Protocol
+from protocol.codec import E2E_SIGNALS, E2EStatus, Protocol, e2e_config
 
 from .test_e2e_c import NAMES, c_check, c_protect, cfg_of, new_rx
 
@@ -19,9 +19,11 @@ def c_name(message_name: str) -> str:
 
 
 def random_values(message, rng: random.Random, margin_lsb: float = 0.0) -> dict[str, float]:
+    """A value for every signal a caller gives (not crc, counter, or the `cycle` a cycle-bound
+    frame carries: the E2E sender sets those)."""
     values: dict[str, float] = {}
     for s in message.signals:
-        if s.name in E2E_SIGNALS:
+        if s.name in E2E_SIGNALS or s.name == "cycle" and e2e_config(message).cycle_stamp_byte:
             continue
         if s.is_float:
             values[s.name] = rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1e30, 1e30), 0.0])
@@ -48,14 +50,17 @@ def test_python_encode_then_c_unpack(fw, db, name: str) -> None:
     unpack = getattr(lib, f"{c_name(name)}_unpack")
     for i in range(200):
         values = random_values(m, rng)
+        proto.open_cycle(59900 + i if i < 100 else i - 100)   # across the count's wrap
         data = bytes(proto.encode(name, values).data)
-        assert c_check(fw, cfg, rx, data) == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
+        assert c_check(fw, cfg, rx, data, proto.clock.cycle) == \
+            (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
         st = ffi.new(f"struct {c_name(name)}_t *")
         assert unpack(st, data, len(data)) == 0
         raw = m.decode(data, decode_choices=False, scaling=False)
         for s in m.signals:
             assert getattr(st, s.name) == raw[s.name], f"{name}.{s.name} raw"
-            if s.name in E2E_SIGNALS:
+            if s.name in E2E_SIGNALS or s.name not in values:
+                assert s.name != "cycle" or getattr(st, s.name) == proto.clock.cycle
                 continue
             phys = getattr(lib, f"{c_name(name)}_{s.name}_decode")(getattr(st, s.name))
             assert phys == pytest.approx(values[s.name], abs=physical_tolerance(s, values[s.name]))
@@ -73,7 +78,7 @@ def test_c_pack_then_python_decode(fw, db, name: str) -> None:
         st = ffi.new(f"struct {c_name(name)}_t *")
         assert getattr(lib, f"{c_name(name)}_init")(st) == 0
         for s in m.signals:
-            if s.name not in E2E_SIGNALS:
+            if s.name in values:
                 encode = getattr(lib, f"{c_name(name)}_{s.name}_encode")
                 setattr(st, s.name, encode(values[s.name]))
                 py_raw = s.conversion.numeric_scaled_to_raw(values[s.name])
@@ -82,13 +87,16 @@ def test_c_pack_then_python_decode(fw, db, name: str) -> None:
                                                              else 1), f"{name}.{s.name}"
         buf = ffi.new("uint8_t[8]")
         assert pack(buf, st, 8) == m.length
-        frame = c_protect(fw, cfg, tx, bytes(ffi.buffer(buf, m.length)))
+        proto.open_cycle(59900 + i if i < 100 else i - 100)   # across the count's wrap
+        frame = c_protect(fw, cfg, tx, bytes(ffi.buffer(buf, m.length)), proto.clock.cycle)
         rx = proto.decode(can.Message(arbitration_id=m.frame_id, data=frame,
                                       is_extended_id=False))
         assert rx.status == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
-        assert rx.counter == i % 16
+        assert rx.counter == (proto.clock.cycle if cfg.cycle_bound else i) % 16
+        if "cycle" in rx.signals and cfg.cycle_stamp_byte:
+            assert rx.signals["cycle"] == proto.clock.cycle
         for s in m.signals:
-            if s.name not in E2E_SIGNALS:
+            if s.name in values:
                 c_phys = getattr(lib, f"{c_name(name)}_{s.name}_decode")(getattr(st, s.name))
                 assert rx.signals[s.name] == pytest.approx(c_phys, rel=FLOAT32_EPS, abs=1e-12)
                 one_lsb = 0.0 if s.is_float else s.scale / 2  # the rounding may differ by 1

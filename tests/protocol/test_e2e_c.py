@@ -9,6 +9,7 @@ from cantools.autosar.end_to_end import apply_profile2_crc, check_profile2_crc, 
     compute_profile2_crc
 
 from protocol.codec import E2EStatus, e2e_config
+from protocol.e2e import cycle_fold
 
 NAMES = ["EMERGENCY_STOP", "DRIVE_COMMAND", "SYNC", "JOINT1_MEAS", "JOINT2_MEAS", "TORQUE_CMD",
          "FORCE_MEAS", "TASK_SETPOINT", "DRIVE_STATUS", "PARAM_RESPONSE", "PARAM_REQUEST"]
@@ -20,13 +21,22 @@ def cfg_of(fw, db, name: str):
     return cfg
 
 
-def c_check(fw, cfg, rx, frame: bytes) -> E2EStatus:
+def c_check(fw, cfg, rx, frame: bytes, cycle: int | None = None) -> E2EStatus:
+    """The C check of a frame; a cycle-bound stream's takes the receiver's cycle."""
+    if cfg.cycle_bound:
+        assert cycle is not None, "a cycle-bound frame is judged by the receiver's cycle"
+        return E2EStatus(fw.lib.hdc_e2e_p02_check_cycle(cfg, rx, frame, len(frame), cycle))
     return E2EStatus(fw.lib.hdc_e2e_p02_check(cfg, rx, frame, len(frame)))
 
 
-def c_protect(fw, cfg, tx, payload: bytes) -> bytes:
+def c_protect(fw, cfg, tx, payload: bytes, cycle: int | None = None) -> bytes:
+    """The C protection of a payload; a cycle-bound stream's for joint cycle `cycle`."""
     buf = fw.ffi.new("uint8_t[]", payload)
-    assert fw.lib.hdc_e2e_p02_protect(cfg, tx, buf, len(payload)) == E2EStatus.OK
+    if cfg.cycle_bound:
+        assert cycle is not None, "a cycle-bound frame carries its cycle"
+        assert fw.lib.hdc_e2e_p02_protect_cycle(cfg, buf, len(payload), cycle) == E2EStatus.OK
+    else:
+        assert fw.lib.hdc_e2e_p02_protect(cfg, tx, buf, len(payload)) == E2EStatus.OK
     return bytes(fw.ffi.buffer(buf, len(payload)))
 
 
@@ -61,6 +71,8 @@ def test_generated_config_equals_the_dbc(fw, db) -> None:
         cfg, ref = fw.lib.hdc_can_e2e_config(m.frame_id), e2e_config(m)
         assert list(cfg.data_id_list) == list(ref.data_ids)
         assert (cfg.length, cfg.max_delta_counter) == (ref.length, ref.max_delta_counter)
+        assert (bool(cfg.cycle_bound), cfg.cycle_ahead, cfg.cycle_late, cfg.cycle_stamp_byte) \
+            == (ref.cycle_bound, ref.cycle_ahead, ref.cycle_late, ref.cycle_stamp_byte)
         assert getattr(fw.lib, f"HDC_CAN_ID_{m.name}") == m.frame_id
     assert fw.lib.hdc_can_e2e_config(0x7FF) == fw.ffi.NULL
     assert fw.lib.HDC_CAN_E2E_FRAME_COUNT == len(db.messages)
@@ -73,32 +85,44 @@ def test_crc_protect_and_check_agree_with_cantools(fw, db, name: str) -> None:
     crc = fw.ffi.new("uint8_t *")
     tx = fw.ffi.new("hdc_e2e_p02_tx_state_t *")
     rx_c, rx_tools = new_rx(fw), new_rx(fw)
+    # a cycle-bound stream: frame i is of cycle i, its data ID XOR the cycle's fold (cantools
+    # knows no fold: it is handed the XORed data ID); the cycles run across the count's wrap
+    first = 59800 if ref.cycle_bound else 0
     for i in range(300):
         payload = bytes(rng.randrange(256) for _ in range(ref.length))
         counter = payload[1] & 0x0F
         assert fw.lib.hdc_e2e_p02_compute_crc(cfg, payload, len(payload), crc) == E2EStatus.OK
         assert crc[0] == compute_profile2_crc(payload, ref.data_ids[counter])
+        n = (first + i) % 60000
+        fold = cycle_fold(n) if ref.cycle_bound else 0
         # C protects, cantools checks.
-        frame = c_protect(fw, cfg, tx, payload)
-        assert frame[1] & 0x0F == i % 16 and frame[1] & 0xF0 == payload[1] & 0xF0
-        assert frame[2:] == payload[2:]
-        assert check_profile2_crc(frame, ref.data_ids[i % 16]) is True
-        assert c_check(fw, cfg, rx_c, frame) == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
+        frame = c_protect(fw, cfg, tx, payload, n)
+        assert frame[1] & 0x0F == n % 16 and frame[1] & 0xF0 == payload[1] & 0xF0
+        at = ref.cycle_stamp_byte
+        if at:
+            assert frame[at:at + 2] == n.to_bytes(2, "little")
+            assert frame[2:at] + frame[at + 2:] == payload[2:at] + payload[at + 2:]
+        else:
+            assert frame[2:] == payload[2:]
+        assert check_profile2_crc(frame, ref.data_ids[n % 16] ^ fold) is True
+        assert c_check(fw, cfg, rx_c, frame, n) == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
         # cantools protects, C checks.
-        raw = bytearray(payload)
-        raw[1] = (raw[1] & 0xF0) | (i % 16)
-        tools = bytes(apply_profile2_crc(bytes(raw), ref.data_ids[i % 16]))
+        raw = bytearray(frame)
+        tools = bytes(apply_profile2_crc(bytes(raw), ref.data_ids[n % 16] ^ fold))
         assert tools == frame
-        assert c_check(fw, cfg, rx_tools, tools) == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
+        assert c_check(fw, cfg, rx_tools, tools, n) == (E2EStatus.INITIAL if i == 0
+                                                         else E2EStatus.OK)
     assert rx_c.error_count == 0 and rx_tools.error_count == 0
 
 
 def test_a_frame_does_not_pass_as_another_message(fw, db) -> None:
     # Same length, same bytes, different data IDs: the CRC must tell them apart.
     tx = fw.ffi.new("hdc_e2e_p02_tx_state_t *")
-    frame = c_protect(fw, cfg_of(fw, db, "JOINT1_MEAS"), tx, bytes(range(8)))
+    frame = c_protect(fw, cfg_of(fw, db, "JOINT1_MEAS"), tx, bytes(range(8)), 0)
     rx = new_rx(fw)
-    assert c_check(fw, cfg_of(fw, db, "JOINT2_MEAS"), rx, frame) == E2EStatus.WRONG_CRC
+    assert c_check(fw, cfg_of(fw, db, "JOINT2_MEAS"), rx, frame, 0) == E2EStatus.WRONG_CRC
+    frame = c_protect(fw, cfg_of(fw, db, "TORQUE_CMD"), tx, bytes(range(8)))
+    assert c_check(fw, cfg_of(fw, db, "DRIVE_STATUS"), rx, frame) == E2EStatus.WRONG_CRC
 
 
 def stream(fw, cfg, n: int, length: int) -> list[bytes]:

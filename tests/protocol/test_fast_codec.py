@@ -18,7 +18,7 @@ from cantools.database.can import Database
 from protocol.codec import (DriveState, E2EStatus, EncodeError, FrameRejected, Protocol,
                             ProtocolError, RUNNING, SYNC_MODULUS, UnknownFrame, e2e_config)
 from protocol.dbc import E2E_SIGNALS, choices, load_database
-from protocol.e2e import E2ESender
+from protocol.e2e import E2ESender, cycle_fold
 from protocol.e2e import compute_profile2_crc as table_crc
 
 FRAMES_PER_MESSAGE = 400
@@ -92,7 +92,15 @@ DATABASES = {"hdc.dbc": load_database, "other": other_database}
 
 
 def payload_signals(message) -> list:
-    return [s for s in message.signals if s.name not in E2E_SIGNALS]
+    """What a caller gives: not crc and counter, nor the cycle a cycle-bound frame carries."""
+    stamped = e2e_config(message).cycle_stamp_byte
+    return [s for s in message.signals
+            if s.name not in E2E_SIGNALS and not (stamped and s.name == "cycle")]
+
+
+def frame_cycle(message, i: int) -> int:
+    """The joint cycle of frame i (cycle-bound frames: from 59800, across the count's wrap)."""
+    return (59800 + i) % 60000 if e2e_config(message).cycle_bound else i
 
 
 def random_value(signal, rng: random.Random) -> object:
@@ -121,9 +129,19 @@ def random_value(signal, rng: random.Random) -> object:
     return rng.uniform(lo, hi)
 
 
-def cantools_frame(message, values: dict[str, object], counter: int) -> bytes:
+def cantools_frame(message, values: dict[str, object], counter: int,
+                   cycle: int | None = None) -> bytes:
+    """cantools' frame; a cycle-bound one of joint cycle `cycle` (its counter, its cycle where
+    it carries one, the data ID XOR the cycle's fold)."""
+    cfg = e2e_config(message)
+    data_id = cfg.data_ids[counter]
+    if cfg.cycle_bound:
+        assert cycle is not None
+        counter, data_id = cycle % 16, cfg.data_ids[cycle % 16] ^ cycle_fold(cycle)
+        if cfg.cycle_stamp_byte:
+            values = {**values, "cycle": cycle}
     raw = message.encode({**values, "crc": 0, "counter": counter}, strict=True)
-    protected = apply_profile2_crc(raw, e2e_config(message).data_ids[counter])
+    protected = apply_profile2_crc(raw, data_id)
     assert protected is not None
     return bytes(protected)
 
@@ -148,7 +166,9 @@ def test_encoded_bytes_equal_cantools(which: str) -> None:
         assert encoder.signal_names == tuple(s.name for s in signals)
         for i in range(FRAMES_PER_MESSAGE):
             values = {s.name: random_value(s, rng) for s in signals}
-            expected = cantools_frame(message, values, i % 16)
+            expected = cantools_frame(message, values, i % 16, frame_cycle(message, i))
+            by_mapping.open_cycle(frame_cycle(message, i))
+            by_position.open_cycle(frame_cycle(message, i))
             msg = by_mapping.encode(message.name, values)
             assert bytes(msg.data) == expected, (message.name, values)
             assert (msg.arbitration_id, msg.dlc, msg.is_extended_id, msg.is_remote_frame,
@@ -158,10 +178,17 @@ def test_encoded_bytes_equal_cantools(which: str) -> None:
             assert bytes(encoder(*values.values()).data) == expected, (message.name, values)
 
 
-def random_payload(message, rng: random.Random, counter: int) -> bytes:
-    """Random bytes with the counter and a valid CRC; float signals often NaN or inf."""
+def random_payload(message, rng: random.Random, counter: int, cycle: int = 0) -> bytes:
+    """Random bytes with the counter and a valid CRC; float signals often NaN or inf. A
+    cycle-bound frame is of joint cycle `cycle` (its counter, carried cycle, CRC fold)."""
+    cfg = e2e_config(message)
     word = rng.getrandbits(8 * message.length)
     data = bytearray(word.to_bytes(message.length, "little"))
+    data_id = cfg.data_ids[counter]
+    if cfg.cycle_bound:
+        counter, data_id = cycle % 16, cfg.data_ids[cycle % 16] ^ cycle_fold(cycle)
+        if cfg.cycle_stamp_byte:
+            data[cfg.cycle_stamp_byte:cfg.cycle_stamp_byte + 2] = cycle.to_bytes(2, "little")
     data[1] = (data[1] & 0xF0) | counter
     frame = bytes(data)
     for s in message.signals:
@@ -170,7 +197,7 @@ def random_payload(message, rng: random.Random, counter: int) -> bytes:
             bits = struct.unpack("<I", struct.pack("<f", values[s.name]))[0] | 0x7F800000
             values[s.name] = struct.unpack("<f", struct.pack("<I", bits))[0]
             frame = message.encode(values, scaling=False, strict=False)
-    protected = apply_profile2_crc(frame, e2e_config(message).data_ids[counter])
+    protected = apply_profile2_crc(frame, data_id)
     assert protected is not None
     return bytes(protected)
 
@@ -184,7 +211,10 @@ def test_decoded_values_equal_cantools(which: str) -> None:
         names = by_tuple.layout(message.name).signal_names
         rejected = 0
         for i in range(FRAMES_PER_MESSAGE):
-            data = random_payload(message, rng, i % 16)
+            n = frame_cycle(message, i)
+            data = random_payload(message, rng, i % 16, n)
+            by_dict.open_cycle(n)
+            by_tuple.open_cycle(n)
             msg = can.Message(arbitration_id=message.frame_id, is_extended_id=False, data=data)
             expected = {k: v for k, v in message.decode_simple(
                 data, decode_choices=False, scaling=True).items() if k not in E2E_SIGNALS}
@@ -198,7 +228,7 @@ def test_decoded_values_equal_cantools(which: str) -> None:
                 continue
             rx = by_dict.decode(msg)
             name, values, counter, status = by_tuple.decode_values(msg)
-            assert (name, counter, rx.counter) == (message.name, i % 16, i % 16)
+            assert (name, counter, rx.counter) == (message.name, n % 16, n % 16)
             assert status == rx.status == (E2EStatus.INITIAL if i == 0 else E2EStatus.OK)
             assert list(rx.signals) == list(expected) == list(names)
             for key, value in expected.items():

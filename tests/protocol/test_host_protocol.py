@@ -26,10 +26,16 @@ def test_encode_applies_counter_and_cantools_crc(proto: Protocol, db) -> None:
 
 def test_round_trip_every_message(proto: Protocol, db) -> None:
     for m in db.messages:
+        given = proto.encoder(m.name).signal_names      # a cycle-bound frame's cycle: the clock's
         values = {s.name: (s.minimum + s.maximum) / 2 if s.scale != 1 or s.is_float
-                  else int(s.maximum) for s in m.signals if s.name not in ("crc", "counter")}
-        rx = Protocol().decode(proto.encode(m.name, values))
+                  else int(s.maximum) for s in m.signals if s.name in given}
+        proto.open_cycle(1234)
+        receiver = Protocol()
+        receiver.open_cycle(1234)
+        rx = receiver.decode(proto.encode(m.name, values))
         assert rx.name == m.name and rx.status == E2EStatus.INITIAL
+        if e2e_config(m).cycle_stamp_byte:
+            assert rx.signals["cycle"] == 1234
         for name, value in values.items():
             s = m.get_signal_by_name(name)
             tol = 1e-6 * abs(value) if s.is_float else s.scale / 2 + 1e-12
@@ -85,11 +91,13 @@ def test_decoder_rejects_non_finite_floats(proto: Protocol, db, bad: float) -> N
 
 
 def test_receiver_detects_and_counts_failures(proto: Protocol) -> None:
+    """The plain profile-2 counter check (TORQUE_CMD; the cycle-bound streams have their own,
+    tests/protocol/test_e2e_cycle.py)."""
     sender = Protocol()
-    f = [sender.encode("JOINT1_MEAS", {"position": 0.1 * k, "velocity": 0.0}) for k in range(10)]
-    corrupted = can.Message(arbitration_id=0x101, is_extended_id=False,
+    f = [sender.encode("TORQUE_CMD", {**TORQUE, "tau1": 0.1 * k}) for k in range(10)]
+    corrupted = can.Message(arbitration_id=0x180, is_extended_id=False,
                             data=bytes(f[1].data[:4]) + bytes([f[1].data[4] ^ 1]) + bytes(f[1].data[5:]))
-    short = can.Message(arbitration_id=0x101, is_extended_id=False, data=bytes(f[2].data[:7]))
+    short = can.Message(arbitration_id=0x180, is_extended_id=False, data=bytes(f[2].data[:7]))
     steps = [(f[0], E2EStatus.INITIAL), (corrupted, E2EStatus.WRONG_CRC), (f[1], E2EStatus.OK),
              (f[1], E2EStatus.REPEATED), (short, E2EStatus.BAD_LENGTH),
              (f[3], E2EStatus.OK_SOME_LOST), (f[8], E2EStatus.WRONG_SEQUENCE),
@@ -100,14 +108,14 @@ def test_receiver_detects_and_counts_failures(proto: Protocol) -> None:
         else:
             with pytest.raises(FrameRejected, match=status.name) as e:
                 proto.decode(msg)
-            assert e.value.status == status and e.value.name == "JOINT1_MEAS"
-    rx = proto.receiver("JOINT1_MEAS")
+            assert e.value.status == status and e.value.name == "TORQUE_CMD"
+    rx = proto.receiver("TORQUE_CMD")
     assert rx.error_count == 4 and rx.lost_count == 1
     assert rx.status_count == {s: n for s, n in [
         (E2EStatus.INITIAL, 1), (E2EStatus.WRONG_CRC, 1), (E2EStatus.OK, 2),
         (E2EStatus.REPEATED, 1), (E2EStatus.BAD_LENGTH, 1), (E2EStatus.OK_SOME_LOST, 1),
         (E2EStatus.WRONG_SEQUENCE, 1)]}
-    assert proto.receiver("JOINT2_MEAS").status_count == {}  # one state per message
+    assert proto.receiver("DRIVE_STATUS").status_count == {}  # one state per message
 
 
 def test_frames_outside_the_protocol(proto: Protocol) -> None:

@@ -11,7 +11,7 @@ from .g4_fake import HERE, PORT, G4Fake, build_shared, cdef_text
 @pytest.fixture(scope="session")
 def g4(tmp_path_factory: pytest.TempPathFactory) -> G4Fake:
     out = tmp_path_factory.mktemp("g4fake") / "libg4fake.so"
-    build_shared(out, [PORT / "fdcan.c", PORT / "g4_flash.c", HERE / "fake_g4.c"])
+    build_shared(out, [PORT / "fdcan.c", PORT / "g4_flash.c", PORT / "wwdg.c", HERE / "fake_g4.c"])
     return G4Fake(out)
 
 
@@ -40,6 +40,7 @@ def port(tmp_path_factory: pytest.TempPathFactory) -> G4Fake:
                       for p in (repo / "firmware" / d).glob("*.c"))
     out = tmp_path_factory.mktemp("g4port") / "libg4port.so"
     build_shared(out, [*firmware, PORT / "drive_port.c", PORT / "fdcan.c", PORT / "g4_flash.c",
+                       PORT / "wwdg.c",
                        HERE / "fake_g4.c", HERE / "port_harness.c"],
                  extra=["-ffp-contract=off", "-fno-math-errno"])
     return G4Fake(out, extra_cdef=cdef_text(HERE / "port_harness.h"))

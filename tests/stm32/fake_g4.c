@@ -1,8 +1,10 @@
-/* Register-level fakes of the STM32G474's FDCAN and flash interface for the host tests of
- * firmware/ports/stm32g474 (see fake_g4.h). The drivers are compiled with HDC_G4_FAKE_BUS=1:
- * each register access calls hdc_g4_bus_read/hdc_g4_bus_write below, which play the part as
- * RM0440 describes it (chapter 44 FDCAN, chapter 3 flash). The register blocks handed to the
- * drivers are address tokens only; the values live in the arrays of this file.
+/* Register-level fakes of the STM32G474's FDCAN, flash interface and system window watchdog
+ * for the host tests of firmware/ports/stm32g474 (see fake_g4.h). The drivers are compiled
+ * with HDC_G4_FAKE_BUS=1: each register access calls hdc_g4_bus_read/hdc_g4_bus_write below,
+ * which play the part as RM0440 describes it (chapter 44 FDCAN, chapter 3 flash, chapter 43
+ * WWDG). The register blocks handed to the drivers are address tokens only; the values live
+ * in the arrays of this file. Time is a PCLK1 cycle count the tests (and the port harness's
+ * cycle counter, and flash operations) move forward; the WWDG counts it.
  *
  * Test code: it keeps its state in file-scope statics, which the firmware may not. */
 #include "fake_g4.h"
@@ -13,6 +15,7 @@
 #include "fdcan.h"
 #include "g4_flash.h"
 #include "g4_mmio.h"
+#include "wwdg.h"
 
 #define LOG_MAX 512U
 #define REG(off) ((off) / 4U)
@@ -499,6 +502,7 @@ static struct {
     uint32_t erases, programs, pgserr, pgaerr, progerr, wrperr, bad_access, erase_outside,
         cache_resets, cache_reset_misuse, key_errors, writes_while_locked, writes_while_busy,
         unlocks, relocks;
+    uint32_t erase_us, program_us; /* time an erase / a double word takes (0: none) */
 } fl;
 
 void fake_flash_reset(int dual_bank)
@@ -530,6 +534,11 @@ void fake_flash_set_byte(uint32_t offset, uint8_t value)
 }
 
 void fake_flash_protect_page(uint32_t global_page) { fl.wrp[global_page % 256U] = 1U; }
+void fake_flash_set_op_time_us(uint32_t erase_us, uint32_t program_us)
+{
+    fl.erase_us = erase_us;
+    fl.program_us = program_us;
+}
 void fake_flash_set_busy_reads(uint32_t reads) { fl.busy_reads = reads; }
 void fake_flash_set_stuck_busy(int stuck) { fl.stuck = stuck; }
 void fake_flash_poke_sr(uint32_t bits) { fl.reg[REG(F_SR)] |= bits; }
@@ -572,6 +581,7 @@ static void fl_start(uint32_t cr)
     }
     fl.erases++;
     fl.busy_left = fl.busy_reads;
+    fake_clock_advance_us(fl.erase_us); /* the CPU polls BSY meanwhile */
 }
 
 static void fl_write_reg(uint32_t off, uint32_t v)
@@ -689,6 +699,7 @@ static void fl_write_mem(uint32_t word, uint32_t v)
     flash_region_words[d + 1U] &= v;
     fl.programs++;
     fl.busy_left = fl.busy_reads;
+    fake_clock_advance_us(fl.program_us);
 }
 
 uint32_t fake_flash_stat(const char *name)
@@ -746,6 +757,257 @@ hdc_g4_flash_regs *h_flash_regs_token(void) { return &flash_token; }
 volatile uint32_t *h_flash_region(void) { return flash_region_words; }
 
 /* ======================================================================================
+ * Time and the system window watchdog (RM0440 chapter 43)
+ *
+ * The 7-bit counter steps down once every 4096 x 2^WDGTB PCLK1 cycles and free-runs, enabled
+ * or not (43.3.3); the prescaler is not reset by a write, so the first step after a refresh
+ * comes anywhere within one step (its phase is a parameter of fake_wwdg_reset). With WDGA = 1
+ * a reset follows when the counter steps from 0x40 to 0x3F (late), when WWDG_CR is written
+ * while the counter is above W (early: the comparator CMP = T[6:0] > W[6:0] of the block
+ * diagram, 43.3.1), or when T6 is written 0 (43.3.3 note). A reset puts the WWDG back to its
+ * reset values (WDGA = 0, T = 0x7F, W = 0x7F, WDGTB = 0) and marks the part as in reset until
+ * the harness has rebooted it (fake_wwdg_ack_reset): writes meanwhile are counted, not done. */
+enum { W_CR = 0x00, W_CFR = 0x04, W_SR = 0x08 };
+enum { CAUSE_NONE = 0, CAUSE_EARLY = 1, CAUSE_LATE = 2, CAUSE_SOFTWARE = 3 };
+
+static hdc_g4_wwdg_regs wwdg_token;
+
+static struct {
+    uint32_t now;          /* PCLK1 cycles, wrapping */
+    uint32_t prescaler;    /* cycles into the current counter step */
+    uint32_t wdga, counter, cfr, sr;
+    uint32_t in_reset, resets, cause, reset_at, refresh_at;
+    uint32_t refreshes, early, late, software, writes_in_reset, bad_writes, ewif_sets, enables;
+    uint32_t log_len, log_off[LOG_MAX], log_val[LOG_MAX];
+} wd;
+
+static void wd_registers_at_reset(void)
+{
+    wd.wdga = 0U;
+    wd.counter = 0x7FU;
+    wd.cfr = 0x7FU;
+    wd.sr = 0U;
+}
+
+void fake_wwdg_reset(uint32_t prescaler_phase)
+{
+    memset(&wd, 0, sizeof wd);
+    wd_registers_at_reset();
+    wd.prescaler = prescaler_phase % (HDC_WWDG_PRESCALER_BASE << HDC_WWDG_WDGTB_MAX);
+}
+
+static void wd_system_reset(uint32_t cause)
+{
+    wd.resets++;
+    wd.cause = cause;
+    wd.reset_at = wd.now;
+    wd.in_reset = 1U;
+    wd_registers_at_reset();
+}
+
+static uint32_t wd_step_cycles(void)
+{
+    return HDC_WWDG_PRESCALER_BASE << ((wd.cfr & HDC_WWDG_CFR_WDGTB_MASK) >> HDC_WWDG_CFR_WDGTB_POS);
+}
+
+void fake_clock_advance(uint32_t cycles)
+{
+    while (cycles > 0U) {
+        const uint32_t step = wd_step_cycles();
+        const uint32_t left = step > wd.prescaler ? step - wd.prescaler : 0U;
+        if (cycles < left) {
+            wd.prescaler += cycles;
+            wd.now += cycles;
+            return;
+        }
+        cycles -= left;
+        wd.now += left;
+        wd.prescaler = 0U;
+        if (wd.counter == 0x40U && wd.wdga != 0U) {
+            wd.late++;
+            wd_system_reset(CAUSE_LATE); /* T6 cleared: 0x40 -> 0x3F */
+            continue;
+        }
+        wd.counter = (wd.counter - 1U) & HDC_WWDG_CR_T_MASK;
+        if (wd.counter == 0x40U) {
+            wd.sr |= HDC_WWDG_SR_EWIF; /* early wakeup (EWI is not enabled by the port) */
+            wd.ewif_sets++;
+        }
+    }
+}
+
+void fake_clock_advance_us(uint32_t us)
+{
+    uint32_t i;
+    for (i = 0U; i < us; ++i) {
+        fake_clock_advance(170U);
+    }
+}
+
+uint32_t fake_clock_now(void) { return wd.now; }
+
+uint32_t fake_wwdg_peek(uint32_t offset)
+{
+    switch (offset) {
+    case W_CR: return (wd.wdga != 0U ? HDC_WWDG_CR_WDGA : 0U) | wd.counter;
+    case W_CFR: return wd.cfr;
+    case W_SR: return wd.sr;
+    default: return 0xDEADBEEFUL;
+    }
+}
+
+uint32_t fake_wwdg_counter(void) { return wd.counter; }
+uint32_t fake_wwdg_resets(void) { return wd.resets; }
+uint32_t fake_wwdg_last_cause(void) { return wd.cause; }
+uint32_t fake_wwdg_last_reset_at(void) { return wd.reset_at; }
+uint32_t fake_wwdg_last_refresh_at(void) { return wd.refresh_at; }
+void fake_wwdg_ack_reset(void) { wd.in_reset = 0U; }
+
+static void wd_write(uint32_t off, uint32_t v)
+{
+    if (wd.log_len < LOG_MAX) {
+        wd.log_off[wd.log_len] = off;
+        wd.log_val[wd.log_len] = v;
+        wd.log_len++;
+    }
+    if (wd.in_reset != 0U) {
+        wd.writes_in_reset++; /* the CPU is in reset: nothing it does reaches the part */
+        return;
+    }
+    switch (off) {
+    case W_CR: {
+        const uint32_t enabled = wd.wdga | (v & HDC_WWDG_CR_WDGA);
+        if ((v & ~(HDC_WWDG_CR_WDGA | HDC_WWDG_CR_T_MASK)) != 0U) {
+            wd.bad_writes++;
+        }
+        if (enabled != 0U && (v & HDC_WWDG_CR_T6) == 0U) {
+            wd.software++;
+            wd_system_reset(CAUSE_SOFTWARE);
+        } else if (wd.wdga != 0U && wd.counter > (wd.cfr & HDC_WWDG_CFR_W_MASK)) {
+            wd.early++;
+            wd_system_reset(CAUSE_EARLY);
+        } else {
+            if (wd.wdga == 0U && enabled != 0U) {
+                wd.enables++;
+            } else if (enabled != 0U) {
+                wd.refreshes++;
+            }
+            wd.wdga = enabled; /* WDGA: set by software, cleared by reset only */
+            wd.counter = v & HDC_WWDG_CR_T_MASK;
+            wd.refresh_at = wd.now;
+        }
+        break;
+    }
+    case W_CFR:
+        if ((v & ~(HDC_WWDG_CFR_W_MASK | HDC_WWDG_CFR_EWI | HDC_WWDG_CFR_WDGTB_MASK)) != 0U) {
+            wd.bad_writes++;
+        }
+        wd.cfr = v & (HDC_WWDG_CFR_W_MASK | HDC_WWDG_CFR_EWI | HDC_WWDG_CFR_WDGTB_MASK);
+        break;
+    case W_SR:
+        wd.sr &= v; /* EWIF: rc_w0 */
+        break;
+    default:
+        wd.bad_writes++;
+        break;
+    }
+}
+
+static uint32_t wd_read(uint32_t off)
+{
+    return off <= W_SR ? fake_wwdg_peek(off) : 0U;
+}
+
+uint32_t fake_wwdg_stat(const char *name)
+{
+    static const struct { const char *name; const uint32_t *value; } table[] = {
+        {"refreshes", &wd.refreshes}, {"early", &wd.early}, {"late", &wd.late},
+        {"software", &wd.software}, {"writes_in_reset", &wd.writes_in_reset},
+        {"bad_writes", &wd.bad_writes}, {"ewif_sets", &wd.ewif_sets}, {"enables", &wd.enables},
+        {"wdga", &wd.wdga}, {"in_reset", &wd.in_reset}};
+    size_t i;
+    for (i = 0U; i < sizeof table / sizeof table[0]; ++i) {
+        if (strcmp(name, table[i].name) == 0) {
+            return *table[i].value;
+        }
+    }
+    return 0xDEADBEEFUL;
+}
+
+uint32_t fake_wwdg_log_len(void) { return wd.log_len; }
+uint32_t fake_wwdg_log_offset(uint32_t i) { return i < wd.log_len ? wd.log_off[i] : 0xFFFFFFFFUL; }
+uint32_t fake_wwdg_log_value(uint32_t i) { return i < wd.log_len ? wd.log_val[i] : 0U; }
+
+/* ---- the WWDG driver and the sequence monitor through the fake ---- */
+static hdc_g4_wwdg hwd;
+static hdc_g4_seqmon hmon;
+
+hdc_g4_wwdg_regs *h_wwdg_token(void); /* for port_harness.c */
+hdc_g4_wwdg_regs *h_wwdg_token(void) { return &wwdg_token; }
+
+int h_wd_config(uint32_t pclk_hz, uint32_t period_us, uint32_t *out)
+{
+    hdc_g4_wwdg_config c;
+    if (!hdc_g4_wwdg_config_for(pclk_hz, period_us, &c)) {
+        return 0;
+    }
+    out[0] = c.wdgtb;
+    out[1] = c.t;
+    out[2] = c.w;
+    out[3] = c.step_ns;
+    out[4] = c.early_ns;
+    out[5] = c.open_ns;
+    out[6] = c.close_ns;
+    out[7] = c.late_ns;
+    return 1;
+}
+
+int h_wd_start(uint32_t period_us, int primed)
+{
+    hdc_g4_wwdg_config c;
+    if (!hdc_g4_wwdg_config_for(170000000UL, period_us, &c)) {
+        return -1;
+    }
+    memset(&hwd, 0, sizeof hwd);
+    hdc_g4_wwdg_start(&hwd, &wwdg_token, &c);
+    hdc_g4_seqmon_init(&hmon, &hwd, primed != 0);
+    return 0;
+}
+
+void h_wd_pass(uint32_t checkpoint) { hdc_g4_seqmon_pass(&hmon, (hdc_g4_checkpoint)checkpoint); }
+void h_wd_joint_tick(int task_cycle) { hdc_g4_seqmon_joint_tick(&hmon, task_cycle != 0); }
+void h_wd_abandon(void) { hdc_g4_seqmon_abandon(&hmon); }
+int h_wd_feed(void) { return (int)hdc_g4_seqmon_feed(&hmon); }
+void h_wd_hold(void) { hdc_g4_wwdg_hold(&hwd); }
+void h_wd_raw_refresh(void) { (void)hdc_g4_wwdg_refresh(&hwd); }
+int h_wd_window_open(void) { return hdc_g4_wwdg_window_open(&hwd) ? 1 : 0; }
+
+void h_wd_poke(uint32_t expected, uint32_t signature_xor)
+{
+    if (expected != 0xFFFFFFFFUL) {
+        hmon.expected = (uint8_t)expected;
+    }
+    hmon.signature ^= signature_xor;
+}
+
+uint32_t h_wd_stat(const char *name)
+{
+    if (strcmp(name, "expected") == 0) return hmon.expected;
+    if (strcmp(name, "kind") == 0) return hmon.kind;
+    if (strcmp(name, "task_cycle") == 0) return hmon.task_cycle;
+    if (strcmp(name, "resync") == 0) return hmon.resync;
+    if (strcmp(name, "failed") == 0) return hmon.failed;
+    if (strcmp(name, "bad_checkpoint") == 0) return hmon.bad_checkpoint;
+    if (strcmp(name, "bad_expected") == 0) return hmon.bad_expected;
+    if (strcmp(name, "refreshed") == 0) return hmon.refreshed;
+    if (strcmp(name, "deferred") == 0) return hmon.deferred;
+    if (strcmp(name, "abandoned") == 0) return hmon.abandoned;
+    if (strcmp(name, "held") == 0) return hwd.held;
+    if (strcmp(name, "holds") == 0) return hwd.holds;
+    return 0xDEADBEEFUL;
+}
+
+/* ======================================================================================
  * The bus: every register access of the drivers */
 static int within(uintptr_t a, const void *base, size_t size, uint32_t *off)
 {
@@ -770,6 +1032,9 @@ uint32_t hdc_g4_bus_read(const volatile uint32_t *reg)
     if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
         return flash_region_words[off / 4U];
     }
+    if (within(a, &wwdg_token, sizeof wwdg_token, &off)) {
+        return wd_read(off);
+    }
     can.bad_access++;
     fl.bad_access++;
     return 0U;
@@ -785,6 +1050,8 @@ void hdc_g4_bus_write(volatile uint32_t *reg, uint32_t value)
         fl_write_reg(off, value);
     } else if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
         fl_write_mem(off / 4U, value);
+    } else if (within(a, &wwdg_token, sizeof wwdg_token, &off)) {
+        wd_write(off, value);
     } else {
         can.bad_access++;
         fl.bad_access++;

@@ -1,4 +1,5 @@
-/* Register-level fakes of the STM32G474's FDCAN1 and flash interface, and the harness
+/* Register-level fakes of the STM32G474's FDCAN1, flash interface and window watchdog, a
+ * PCLK1 clock that drives the watchdog, and the harness
  * calls the Python tests make (through cffi). Built natively with gcc, together with the
  * port's fdcan.c and g4_flash.c compiled with HDC_G4_FAKE_BUS=1, so that every register
  * access of the drivers lands in hdc_g4_bus_read / hdc_g4_bus_write here.
@@ -58,5 +59,38 @@ int h_flash_read(uint32_t offset, uint8_t *dst, uint32_t len);
 int h_flash_erase(uint32_t page);
 int h_flash_program(uint32_t offset, const uint8_t *src, uint32_t len);
 uint32_t h_flash_last_error_flags(void);
+
+/* ---- time: PCLK1 cycles (170 per us); moves the WWDG's prescaler and counter ---- */
+void fake_clock_advance(uint32_t cycles);
+void fake_clock_advance_us(uint32_t us);
+uint32_t fake_clock_now(void);                      /* cycles since fake_wwdg_reset, wrapping */
+
+/* ---- WWDG fake (RM0440 chapter 43) ---- */
+void fake_wwdg_reset(uint32_t prescaler_phase);     /* power-on: registers at reset values */
+uint32_t fake_wwdg_peek(uint32_t offset);           /* CR (live counter), CFR, SR */
+uint32_t fake_wwdg_counter(void);
+uint32_t fake_wwdg_resets(void);                    /* resets the WWDG has caused */
+uint32_t fake_wwdg_last_cause(void);                /* 0 none, 1 early, 2 late, 3 T6 written 0 */
+uint32_t fake_wwdg_last_reset_at(void);             /* fake_clock_now() of the last reset */
+uint32_t fake_wwdg_last_refresh_at(void);
+void fake_wwdg_ack_reset(void);                     /* the part has rebooted */
+uint32_t fake_wwdg_stat(const char *name);
+uint32_t fake_wwdg_log_len(void);
+uint32_t fake_wwdg_log_offset(uint32_t i);
+uint32_t fake_wwdg_log_value(uint32_t i);
+void fake_flash_set_op_time_us(uint32_t erase_us, uint32_t program_us); /* time an op takes */
+
+/* ---- the WWDG driver and the sequence monitor through the fake ---- */
+int h_wd_config(uint32_t pclk_hz, uint32_t period_us, uint32_t *out); /* out[8]: wdgtb t w step early open close late */
+int h_wd_start(uint32_t period_us, int primed);
+void h_wd_pass(uint32_t checkpoint);
+void h_wd_joint_tick(int task_cycle);
+void h_wd_abandon(void);
+int h_wd_feed(void);
+void h_wd_hold(void);
+void h_wd_raw_refresh(void);                        /* the driver's refresh, no monitor */
+int h_wd_window_open(void);
+uint32_t h_wd_stat(const char *name);
+void h_wd_poke(uint32_t expected, uint32_t signature_xor); /* fault injection: corrupt the monitor */
 
 #endif

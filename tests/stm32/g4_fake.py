@@ -29,6 +29,14 @@ CCCR, NBTP, ECR, PSR, IR, IE, ILS, ILE, RXGFC, RXF0S, TXBC, TXFQS = (
 TXBAR, TXBCR = 0xCC, 0xD0
 # FLASH register offsets, RM0440 3.7
 F_ACR, F_SR, F_CR = 0x00, 0x10, 0x14
+# WWDG register offsets, RM0440 43.5
+W_CR, W_CFR, W_SR = 0x00, 0x04, 0x08
+PCLK1_MHZ = 170
+# fake_wwdg_last_cause
+CAUSE_NONE, CAUSE_EARLY, CAUSE_LATE, CAUSE_SOFTWARE = 0, 1, 2, 3
+# hdc_g4_checkpoint (wwdg.h) and hdc_g4_feed_result
+CP_NONE, CP_MEASURE, CP_JOINT_TICK, CP_TASK_TICK, CP_TRANSMIT, CP_TIMEOUT, CP_FEED, CP_BEGIN = range(8)
+FEED_REFRESHED, FEED_DEFERRED, FEED_TRIPPED = 0, 1, 2
 
 
 def cdef_text(header: Path) -> str:
@@ -152,6 +160,84 @@ class G4Fake:
 
     def flash_stat(self, name: str) -> int:
         v = int(self.lib.fake_flash_stat(name.encode()))
+        assert v != 0xDEADBEEF, name
+        return v
+
+
+@dataclass
+class WwdgConfig:
+    wdgtb: int
+    t: int
+    w: int
+    step_ns: int
+    early_ns: int
+    open_ns: int
+    close_ns: int
+    late_ns: int
+
+
+class Wwdg:
+    """The WWDG fake, the clock that drives it, and the driver and monitor through it."""
+
+    def __init__(self, fake: G4Fake) -> None:
+        self.ffi, self.lib = fake.ffi, fake.lib
+
+    def reset(self, phase: int = 0) -> None:
+        self.lib.fake_wwdg_reset(phase)
+
+    def advance_us(self, us: float) -> None:
+        self.lib.fake_clock_advance(round(us * PCLK1_MHZ))
+
+    @property
+    def now_us(self) -> float:
+        return int(self.lib.fake_clock_now()) / PCLK1_MHZ
+
+    @property
+    def resets(self) -> int:
+        return int(self.lib.fake_wwdg_resets())
+
+    @property
+    def cause(self) -> int:
+        return int(self.lib.fake_wwdg_last_cause())
+
+    @property
+    def counter(self) -> int:
+        return int(self.lib.fake_wwdg_counter())
+
+    def reg(self, offset: int) -> int:
+        return int(self.lib.fake_wwdg_peek(offset))
+
+    def stat(self, name: str) -> int:
+        v = int(self.lib.fake_wwdg_stat(name.encode()))
+        assert v != 0xDEADBEEF, name
+        return v
+
+    def log(self) -> list[tuple[int, int]]:
+        return [(int(self.lib.fake_wwdg_log_offset(i)), int(self.lib.fake_wwdg_log_value(i)))
+                for i in range(self.lib.fake_wwdg_log_len())]
+
+    def config(self, period_us: int, pclk_hz: int = 170_000_000) -> WwdgConfig | None:
+        out = self.ffi.new("uint32_t[8]")
+        if not self.lib.h_wd_config(pclk_hz, period_us, out):
+            return None
+        return WwdgConfig(*[int(v) for v in out])
+
+    # the driver and the sequence monitor
+    def start(self, period_us: int = 1000, primed: bool = False) -> None:
+        assert self.lib.h_wd_start(period_us, int(primed)) == 0
+
+    def passes(self, *checkpoints: int) -> None:
+        for cp in checkpoints:
+            self.lib.h_wd_pass(cp)
+
+    def joint_tick(self, task_cycle: bool = False) -> None:
+        self.lib.h_wd_joint_tick(int(task_cycle))
+
+    def feed(self) -> int:
+        return int(self.lib.h_wd_feed())
+
+    def mon(self, name: str) -> int:
+        v = int(self.lib.h_wd_stat(name.encode()))
         assert v != 0xDEADBEEF, name
         return v
 

@@ -1,7 +1,10 @@
-/* Host harness for drive_port.c: the drive application on the FDCAN and flash fakes, with
- * the two board calls drive_port.c makes (cycle counter, timer restart) stubbed. */
+/* Host harness for drive_port.c: the drive application on the FDCAN, flash and WWDG fakes,
+ * with the two board calls drive_port.c makes (cycle counter, timer restart) stubbed. The
+ * cycle counter is the fake's PCLK1 clock: each read moves it on (10 us by default), so time
+ * passes while the port computes, and the WWDG sees it. */
 #include <stdbool.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "board.h"
 #include "drive_port.h"
@@ -9,7 +12,7 @@
 #include "g4_flash.h"
 #include "port_harness.h"
 
-static uint32_t fake_cycles;
+static uint32_t cycle_step = 1700U;
 static uint32_t timer_restarts;
 static volatile uint32_t joint_ticks;
 static hdc_g4_drive_port port;
@@ -17,14 +20,21 @@ static hdc_fdcan *port_can;
 static hdc_g4_flash store_state;
 static hdc_flash store;
 
-uint32_t hdc_g4_cycles(void) { fake_cycles += 1700U; return fake_cycles; } /* 10 us per call */
+uint32_t hdc_g4_cycles(void)
+{
+    fake_clock_advance(cycle_step);
+    return fake_clock_now();
+}
+
 void hdc_g4_joint_timer_restart(void) { timer_restarts++; }
 
 hdc_fdcan *h_can_driver(void);               /* fake_g4.c */
 hdc_g4_flash_regs *h_flash_regs_token(void);
 volatile uint32_t *h_flash_region(void);
+hdc_g4_wwdg_regs *h_wwdg_token(void);
 
-int h_port_init(int master)
+/* What main() does after a reset: the FDCAN, the store's medium, the port, the watchdog. */
+static int boot(int master)
 {
     uint8_t n;
     const uint16_t *ids = hdc_g4_drive_rx_ids(&n);
@@ -35,13 +45,35 @@ int h_port_init(int master)
     port_can = h_can_driver();
     joint_ticks = 0U;
     timer_restarts = 0U;
-    fake_flash_reset(1);
     st = hdc_g4_flash_open(&store_state, h_flash_regs_token(), h_flash_region(), 0x7E000UL,
                            0x2000UL, 100000UL, &store);
     if (st != 0) {
         return 200 + st;
     }
-    return (int)hdc_g4_drive_port_init(&port, port_can, &joint_ticks, &store, master != 0);
+    memset(&port, 0xA5, sizeof port); /* RAM after a reset holds anything */
+    st = (int)hdc_g4_drive_port_init(&port, port_can, &joint_ticks, &store, h_wwdg_token(),
+                                     master != 0);
+    if (st == 0) {
+        hdc_g4_drive_port_start_watchdog(&port);
+    }
+    return st;
+}
+
+/* Power-on: every fake at its reset state, the store erased-looking (0x5A: no valid copy). */
+int h_port_init(int master)
+{
+    cycle_step = 1700U;
+    fake_wwdg_reset(0U);
+    fake_flash_reset(1);
+    return boot(master);
+}
+
+/* After a watchdog reset: the peripherals at their reset values, the flash as it was. */
+int h_port_reboot(int master)
+{
+    fake_can_reset();
+    fake_wwdg_ack_reset();
+    return boot(master);
 }
 
 uint32_t h_port_rx_id(uint32_t i)
@@ -53,8 +85,46 @@ uint32_t h_port_rx_id(uint32_t i)
 
 int h_port_poll(void) { return hdc_g4_drive_port_poll(&port) ? 1 : 0; }
 void h_port_tick(void) { joint_ticks = joint_ticks + 1U; }
+void h_port_set_cycle_step(uint32_t cycles) { cycle_step = cycles; }
 uint32_t h_port_timer_us(void) { return hdc_g4_drive_port_timer_us(&port); }
 uint32_t h_port_joint_period_us(void) { return port.joint_period_us; }
 uint32_t h_port_state(void) { return (uint32_t)port.drive.state; }
 uint32_t h_port_timer_restarts(void) { return timer_restarts; }
 uint32_t h_port_tick_time(void) { return port.drive.joint_tick_time; }
+
+uint32_t h_port_stat(const char *name)
+{
+    if (strcmp(name, "refreshed") == 0) return port.seq.refreshed;
+    if (strcmp(name, "deferred") == 0) return port.seq.deferred;
+    if (strcmp(name, "abandoned") == 0) return port.seq.abandoned;
+    if (strcmp(name, "failed") == 0) return port.seq.failed;
+    if (strcmp(name, "bad_checkpoint") == 0) return port.seq.bad_checkpoint;
+    if (strcmp(name, "bad_expected") == 0) return port.seq.bad_expected;
+    if (strcmp(name, "resync") == 0) return port.seq.resync;
+    if (strcmp(name, "sync_refused") == 0) return port.sync_refused;
+    if (strcmp(name, "sync_timeouts") == 0) return port.sync_timeouts;
+    if (strcmp(name, "holds") == 0) return port.wwdg.holds;
+    if (strcmp(name, "held") == 0) return port.wwdg.held;
+    if (strcmp(name, "late_ticks") == 0) return port.late_ticks;
+    if (strcmp(name, "cycle") == 0) return port.drive.cycle;
+    if (strcmp(name, "joint_ratio") == 0) return port.drive.cfg.joint_ratio;
+    return 0xDEADBEEFUL;
+}
+
+/* wdgtb, t, w, step, early, open, close, late (ns) of the port's WWDG configuration */
+uint32_t h_port_wwdg_config(uint32_t i)
+{
+    const hdc_g4_wwdg_config *c = &port.wwdg_cfg;
+    const uint32_t v[8] = {c->wdgtb, c->t, c->w, c->step_ns, c->early_ns, c->open_ns,
+                           c->close_ns, c->late_ns};
+    return i < 8U ? v[i] : 0xFFFFFFFFUL;
+}
+
+/* Fault injection: a corrupted monitor (a skipped checkpoint, a flipped signature bit). */
+void h_port_seq_poke(uint32_t expected, uint32_t signature_xor)
+{
+    if (expected != 0xFFFFFFFFUL) {
+        port.seq.expected = (uint8_t)expected;
+    }
+    port.seq.signature ^= signature_xor;
+}

@@ -3,7 +3,7 @@ fakes: the filter list is what the drive handles, the drive boots from the (empt
 and the loop reports a completed control cycle (the watchdog feed) only when one happened."""
 from __future__ import annotations
 
-from .g4_fake import G4Fake, drive_rx_ids
+from .g4_fake import G4Fake, Wwdg, drive_rx_ids
 
 DRIVE_STATUS = 0x300
 HEARTBEAT_PERIODS = 100   # HDC_DRIVE_HEARTBEAT_PERIODS (drive.h)
@@ -43,14 +43,18 @@ def test_watchdog_is_fed_only_when_a_cycle_completes(port: G4Fake) -> None:
 
 
 def test_idle_heartbeat_reaches_the_tx_fifo(port: G4Fake) -> None:
+    """No cycle master: every 1.5 periods a SYNC timeout, each one refreshes the WWDG."""
     port.can_reset()
     assert port.lib.h_port_init(0) == 0
+    wd = Wwdg(port)
     sent = []
     for _ in range(HEARTBEAT_PERIODS + 1):
+        wd.advance_us(1500)
         port.lib.h_port_tick()
         assert port.lib.h_port_poll() == 1
         while (t := port.pop_tx()) is not None:
             sent.append(t)
     ids = [t0 >> 18 for t0, *_ in sent]
     assert DRIVE_STATUS in ids
+    assert wd.resets == 0 and port.lib.h_port_stat(b"refreshed") == HEARTBEAT_PERIODS + 1
     assert all(t1 >> 16 & 0xF == 8 for _, t1, _, _ in sent)

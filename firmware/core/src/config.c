@@ -1,5 +1,7 @@
 #include "hdc/config.h"
 
+#include <stddef.h>
+
 /* Default integral weight c = K_f4 Ts^3 of the force loop. With the model-error integral the
  * dead-beat step is untouched, so c only sets how fast a constant disturbance (the missing
  * centripetal term) is removed: c = 0.2 puts the roots of 2z^3 - 2z^2 + cz + c at
@@ -46,7 +48,7 @@ void hdc_config_paper_defaults(hdc_config *cfg)
     cfg->surface.normal[0] = HDC_R(0.0);
     cfg->surface.normal[1] = HDC_R(1.0);
 
-    cfg->force_axes = (uint8_t)(1U << HDC_TASK_AXIS_NORMAL);
+    cfg->force_axes = (uint8_t)(1U << (unsigned)HDC_TASK_AXIS_NORMAL);
     cfg->law = HDC_LAW_DEADBEAT;
     cfg->curvature_compensation = false;
     cfg->joint_rate_mapping = false;
@@ -107,9 +109,12 @@ hdc_status hdc_config_b0_from_model(hdc_config *cfg, const real_t q_ref[])
 {
     hdc_mat b;
     real_t n_unused[HDC_MAX_JOINTS];
-    real_t zero[HDC_MAX_JOINTS] = {HDC_R(0.0)};
+    real_t zero[HDC_MAX_JOINTS];
     unsigned i;
     const hdc_status st = hdc_arm_validate(&cfg->arm);
+    for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
+        zero[i] = HDC_R(0.0);
+    }
     if (st != HDC_OK) {
         return st;
     }
@@ -136,32 +141,33 @@ static hdc_status validate_task_laws(const hdc_config *cfg)
                          cfg->continuous_force.k_i, cfg->continuous_force.integral_limit,
                          cfg->continuous_velocity.k_p, cfg->continuous_velocity.k_i,
                          cfg->continuous_velocity.integral_limit};
-    if (!hdc_all_finite(fg, sizeof fg / sizeof fg[0]) || !hdc_all_finite(vg, sizeof vg / sizeof vg[0])
-        || !hdc_all_finite(cg, sizeof cg / sizeof cg[0])) {
+    if (!hdc_all_finite(fg, sizeof(fg) / sizeof(fg[0]))
+        || !hdc_all_finite(vg, sizeof(vg) / sizeof(vg[0]))
+        || !hdc_all_finite(cg, sizeof(cg) / sizeof(cg[0]))) {
         return HDC_E_NOT_FINITE;
     }
-    if (cfg->law != HDC_LAW_DEADBEAT && cfg->law != HDC_LAW_CONTINUOUS) {
+    if ((cfg->law != HDC_LAW_DEADBEAT) && (cfg->law != HDC_LAW_CONTINUOUS)) {
         return HDC_E_LAW;
     }
     if (cfg->force.k_star <= HDC_R(0.0)) {
         return HDC_E_K_STAR;
     }
-    if (cfg->force.integral_mode != HDC_FORCE_INTEGRAL_ERROR
-        && cfg->force.integral_mode != HDC_FORCE_INTEGRAL_MODEL_ERROR) {
+    if ((cfg->force.integral_mode != HDC_FORCE_INTEGRAL_ERROR)
+        && (cfg->force.integral_mode != HDC_FORCE_INTEGRAL_MODEL_ERROR)) {
         return HDC_E_FORCE_GAINS;
     }
-    if (cfg->continuous_force.m_d <= HDC_R(0.0) || cfg->continuous_force.d_d < HDC_R(0.0)
-        || cfg->continuous_force.k_i < HDC_R(0.0) || cfg->force.kf4 < HDC_R(0.0)
-        || cfg->force_integral_weight < HDC_R(0.0)) {
+    if ((cfg->continuous_force.m_d <= HDC_R(0.0)) || (cfg->continuous_force.d_d < HDC_R(0.0))
+        || (cfg->continuous_force.k_i < HDC_R(0.0)) || (cfg->force.kf4 < HDC_R(0.0))
+        || (cfg->force_integral_weight < HDC_R(0.0))) {
         return HDC_E_FORCE_GAINS;
     }
-    if (cfg->velocity.kvi < HDC_R(0.0) || cfg->continuous_velocity.k_p < HDC_R(0.0)
-        || cfg->continuous_velocity.k_i < HDC_R(0.0)) {
+    if ((cfg->velocity.kvi < HDC_R(0.0)) || (cfg->continuous_velocity.k_p < HDC_R(0.0))
+        || (cfg->continuous_velocity.k_i < HDC_R(0.0))) {
         return HDC_E_VELOCITY_GAINS;
     }
-    if (cfg->force.integral_limit < HDC_R(0.0) || cfg->velocity.integral_limit < HDC_R(0.0)
-        || cfg->continuous_force.integral_limit < HDC_R(0.0)
-        || cfg->continuous_velocity.integral_limit < HDC_R(0.0)) {
+    if ((cfg->force.integral_limit < HDC_R(0.0)) || (cfg->velocity.integral_limit < HDC_R(0.0))
+        || (cfg->continuous_force.integral_limit < HDC_R(0.0))
+        || (cfg->continuous_velocity.integral_limit < HDC_R(0.0))) {
         return HDC_E_INTEGRAL_LIMIT;
     }
     return HDC_OK;
@@ -170,7 +176,7 @@ static hdc_status validate_task_laws(const hdc_config *cfg)
 static hdc_status validate_joint_loop(const hdc_config *cfg, unsigned n)
 {
     unsigned i;
-    if (cfg->nominal != HDC_NOMINAL_PAPER && cfg->nominal != HDC_NOMINAL_FULL) {
+    if ((cfg->nominal != HDC_NOMINAL_PAPER) && (cfg->nominal != HDC_NOMINAL_FULL)) {
         return HDC_E_NOMINAL_MODEL;
     }
     if (!hdc_is_finite(cfg->boundary_layer_margin)) {
@@ -204,17 +210,18 @@ static hdc_status validate_joint_loop(const hdc_config *cfg, unsigned n)
 hdc_status hdc_config_validate(const hdc_config *cfg)
 {
     hdc_status st;
-    unsigned n, m;
-    if (cfg == 0) {
+    unsigned n;
+    unsigned m;
+    if (cfg == NULL) {
         return HDC_E_NULL;
     }
     if (!hdc_is_finite(cfg->ts)) {
         return HDC_E_NOT_FINITE;
     }
-    if (!(cfg->ts > HDC_R(0.0)) || cfg->ts > HDC_R(1.0)) {
+    if (!(cfg->ts > HDC_R(0.0)) || (cfg->ts > HDC_R(1.0))) {
         return HDC_E_TS;
     }
-    if (cfg->joint_ratio < 1U || cfg->joint_ratio > 1000U) {
+    if ((cfg->joint_ratio < 1U) || (cfg->joint_ratio > 1000U)) {
         return HDC_E_JOINT_RATIO;
     }
     if (cfg->task_delay_ticks > cfg->joint_ratio) {

@@ -5,16 +5,16 @@ real_t hdc_continuous_force_step(const hdc_continuous_force_gains *gains,
                                  real_t f_measured, real_t beta_dot)
 {
     const real_t e = f_desired - f_measured;
-    state->integral = hdc_clamp(state->integral + ts * e, -gains->integral_limit,
+    state->integral = hdc_clamp(state->integral + (ts * e), -gains->integral_limit,
                                 gains->integral_limit);
-    return -(e + gains->k_i * state->integral + gains->d_d * beta_dot) / gains->m_d; /* (23) */
+    return -(e + (gains->k_i * state->integral) + (gains->d_d * beta_dot)) / gains->m_d; /* (23) */
 }
 
 real_t hdc_continuous_velocity_step(const hdc_continuous_velocity_gains *gains,
                                     hdc_continuous_state *state, real_t ts,
                                     real_t velocity_error)
 {
-    state->integral = hdc_clamp(state->integral + ts * velocity_error, -gains->integral_limit,
+    state->integral = hdc_clamp(state->integral + (ts * velocity_error), -gains->integral_limit,
                                 gains->integral_limit);
-    return gains->k_p * velocity_error + gains->k_i * state->integral;
+    return (gains->k_p * velocity_error) + (gains->k_i * state->integral);
 }

@@ -6,6 +6,8 @@
 #include "hdc/sliding_mode.h"
 #include "hdc/task_to_joint.h"
 
+#include <stddef.h>
+
 static void zero(real_t *v, unsigned count)
 {
     unsigned i;
@@ -31,20 +33,20 @@ static void reset_axes(hdc_controller *ctl)
 static bool same_structure(const hdc_config *a, const hdc_config *b)
 {
     unsigned i;
-    bool same = a->ts == b->ts && a->joint_ratio == b->joint_ratio
-                && a->task_delay_ticks == b->task_delay_ticks && a->force_axes == b->force_axes
-                && a->law == b->law && a->nominal == b->nominal
-                && a->curvature_compensation == b->curvature_compensation
-                && a->joint_rate_mapping == b->joint_rate_mapping
-                && a->force.integral_mode == b->force.integral_mode
-                && a->arm.kind == b->arm.kind && a->arm.payload_mass == b->arm.payload_mass
-                && a->arm.gravity == b->arm.gravity && a->surface.kind == b->surface.kind
-                && a->surface.side == b->surface.side && a->surface.radius == b->surface.radius;
+    bool same = (a->ts == b->ts) && (a->joint_ratio == b->joint_ratio)
+                && (a->task_delay_ticks == b->task_delay_ticks) && (a->force_axes == b->force_axes)
+                && (a->law == b->law) && (a->nominal == b->nominal)
+                && (a->curvature_compensation == b->curvature_compensation)
+                && (a->joint_rate_mapping == b->joint_rate_mapping)
+                && (a->force.integral_mode == b->force.integral_mode)
+                && (a->arm.kind == b->arm.kind) && (a->arm.payload_mass == b->arm.payload_mass)
+                && (a->arm.gravity == b->arm.gravity) && (a->surface.kind == b->surface.kind)
+                && (a->surface.side == b->surface.side) && (a->surface.radius == b->surface.radius);
     for (i = 0U; i < 2U; ++i) {
-        same = same && a->arm.length[i] == b->arm.length[i] && a->arm.mass[i] == b->arm.mass[i]
-               && a->surface.centre[i] == b->surface.centre[i]
-               && a->surface.point[i] == b->surface.point[i]
-               && a->surface.normal[i] == b->surface.normal[i];
+        same = same && (a->arm.length[i] == b->arm.length[i]) && (a->arm.mass[i] == b->arm.mass[i])
+               && (a->surface.centre[i] == b->surface.centre[i])
+               && (a->surface.point[i] == b->surface.point[i])
+               && (a->surface.normal[i] == b->surface.normal[i]);
     }
     return same;
 }
@@ -52,7 +54,7 @@ static bool same_structure(const hdc_config *a, const hdc_config *b)
 hdc_status hdc_controller_retune(hdc_controller *ctl, const hdc_config *cfg)
 {
     hdc_status st;
-    if (ctl == 0 || cfg == 0) {
+    if ((ctl == NULL) || (cfg == NULL)) {
         return HDC_E_NULL;
     }
     st = hdc_config_validate(cfg);
@@ -71,7 +73,7 @@ hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
 {
     hdc_status st;
     unsigned i;
-    if (ctl == 0 || cfg == 0 || initial == 0) {
+    if ((ctl == NULL) || (cfg == NULL) || (initial == NULL)) {
         return HDC_E_NULL;
     }
     st = hdc_config_validate(cfg);
@@ -105,7 +107,7 @@ hdc_status hdc_controller_init(hdc_controller *ctl, const hdc_config *cfg,
     ctl->pending_ticks = 0U;
     ctl->flags_seen = 0U;
     for (i = 0U; i < (unsigned)HDC_MAX_JOINTS; ++i) {
-        ctl->qd_desired[i] = i < ctl->n_joints ? initial->qd[i] : HDC_R(0.0);
+        ctl->qd_desired[i] = (i < ctl->n_joints) ? initial->qd[i] : HDC_R(0.0);
     }
     hdc_arm_forward(&cfg->arm, initial->q, initial->qd, &ctl->kin);
     if (hdc_task_frame_compute(&cfg->surface, ctl->kin.tip, &ctl->frame) != HDC_OK) {
@@ -159,7 +161,7 @@ void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
                         ctl->v_task, ctl->force_error, ctl->velocity_error);
         for (i = 0U; i < ctl->task_dim; ++i) {
             ctl->a_task[i] = axis_law(ctl, i, sp); /* merged componentwise into 1a_d */
-            f_sel[i] = (cfg->force_axes & (1U << i)) != 0U ? sp->force[i] : HDC_R(0.0);
+            f_sel[i] = ((cfg->force_axes & (1U << i)) != 0U) ? sp->force[i] : HDC_R(0.0);
         }
         hdc_task_frame_to_base(&ctl->frame, f_sel, ctl->f_desired_base);
     }
@@ -178,7 +180,7 @@ void hdc_controller_task_tick(hdc_controller *ctl, const hdc_measurement *meas,
 void hdc_controller_apply_due_output(hdc_controller *ctl)
 {
     unsigned i;
-    if (ctl->pending && ctl->pending_ticks == 0U) {
+    if (ctl->pending && (ctl->pending_ticks == 0U)) {
         for (i = 0U; i < ctl->n_joints; ++i) {
             ctl->qdd_desired[i] = ctl->qdd_pending[i];
         }
@@ -233,7 +235,7 @@ void hdc_controller_joint_tick(hdc_controller *ctl, const hdc_measurement *meas,
         for (i = 0U; i < n; ++i) {
             ctl->u0[i] = cfg->sliding.b0[i] * ctl->qdd_desired[i];
         }
-        cmd->saturated = hdc_sliding_torque(&cfg->sliding, n, ctl->u0, us, 0, cmd->tau);
+        cmd->saturated = hdc_sliding_torque(&cfg->sliding, n, ctl->u0, us, NULL, cmd->tau);
     }
     if (!hdc_all_finite(cmd->tau, n)) {
         zero(cmd->tau, n);
@@ -250,7 +252,7 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
                                const hdc_setpoint *sp, hdc_command *cmd)
 {
     unsigned i;
-    if (ctl == 0 || meas == 0 || sp == 0 || cmd == 0) {
+    if ((ctl == NULL) || (meas == NULL) || (sp == NULL) || (cmd == NULL)) {
         return HDC_E_NULL;
     }
     cmd->flags = 0U;
@@ -267,13 +269,13 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
     /* order: a due output first, then a new task tick (its output is due after the delay,
      * at once when the delay is 0), then the joint loop; see the delay-line tests */
     hdc_controller_apply_due_output(ctl);
-    if (ctl->joint_ticks % ctl->cfg.joint_ratio == 0U) {
+    if ((ctl->joint_ticks % ctl->cfg.joint_ratio) == 0U) {
         hdc_controller_task_tick(ctl, meas, sp, &cmd->flags);
         cmd->flags |= (uint32_t)HDC_FLAG_TASK_TICK;
     }
     hdc_controller_apply_due_output(ctl);
     hdc_controller_joint_tick(ctl, meas, cmd);
-    if (ctl->pending && ctl->pending_ticks > 0U) {
+    if (ctl->pending && (ctl->pending_ticks > 0U)) {
         ctl->pending_ticks--;
     }
     ctl->joint_ticks++;
@@ -284,7 +286,7 @@ hdc_status hdc_controller_step(hdc_controller *ctl, const hdc_measurement *meas,
 hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd)
 {
     unsigned i;
-    if (ctl == 0 || cmd == 0) {
+    if ((ctl == NULL) || (cmd == NULL)) {
         return HDC_E_NULL;
     }
     cmd->flags = 0U;
@@ -295,11 +297,11 @@ hdc_status hdc_controller_hold(hdc_controller *ctl, hdc_command *cmd)
         const real_t lim = ctl->cfg.sliding.tau_max[i];
         cmd->tau[i] = hdc_clamp(ctl->tau[i], -lim, lim);
         if (cmd->tau[i] != ctl->tau[i]) {
-            cmd->saturated |= 1UL << i;
+            cmd->saturated |= (uint32_t)1U << i;
         }
         ctl->qd_desired[i] += ctl->qdd_desired[i] * ctl->t_joint;
     }
-    if (ctl->pending && ctl->pending_ticks > 0U) {
+    if (ctl->pending && (ctl->pending_ticks > 0U)) {
         ctl->pending_ticks--;
     }
     ctl->joint_ticks++;

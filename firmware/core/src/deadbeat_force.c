@@ -41,10 +41,10 @@ real_t hdc_deadbeat_force_step(const hdc_deadbeat_force_gains *gains,
     state->fd_history[2] = state->fd_history[1];
     state->fd_history[1] = state->fd_history[0];
     state->fd_history[0] = f_desired;
-    state->integral = hdc_clamp(state->integral + ts * e_int, -gains->integral_limit,
+    state->integral = hdc_clamp(state->integral + (ts * e_int), -gains->integral_limit,
                                 gains->integral_limit);
-    a_next = gains->kf3 * state->a_prev + gains->kf2 * beta_dot - gains->kf1 * e
-             - gains->kf4 * state->integral;
+    a_next = (gains->kf3 * state->a_prev) + (gains->kf2 * beta_dot) - (gains->kf1 * e)
+             - (gains->kf4 * state->integral);
     state->a_prev = a_next;
     return a_next;
 }

@@ -17,10 +17,10 @@ real_t hdc_deadbeat_velocity_step(const hdc_deadbeat_velocity_gains *gains,
                                   real_t velocity_error)
 {
     real_t a_next;
-    state->integral = hdc_clamp(state->integral + ts * velocity_error, -gains->integral_limit,
+    state->integral = hdc_clamp(state->integral + (ts * velocity_error), -gains->integral_limit,
                                 gains->integral_limit);
-    a_next = gains->kv1 * velocity_error + gains->kv2 * state->a_prev
-             + gains->kvi * state->integral;
+    a_next = (gains->kv1 * velocity_error) + (gains->kv2 * state->a_prev)
+             + (gains->kvi * state->integral);
     state->a_prev = a_next;
     return a_next;
 }

@@ -1,5 +1,7 @@
 #include "hdc/sliding_mode.h"
 
+#include <stddef.h>
+
 void hdc_sliding_surface(unsigned n, const real_t qd[], const real_t qd_desired[],
                          real_t sigma[])
 {
@@ -18,7 +20,8 @@ void hdc_sliding_switching_term(const hdc_sliding_params *p, unsigned n, const r
         if (p->phi[i] > HDC_R(0.0)) {
             s = hdc_clamp(sigma[i] / p->phi[i], HDC_R(-1.0), HDC_R(1.0));
         } else {
-            s = sigma[i] > HDC_R(0.0) ? HDC_R(1.0) : (sigma[i] < HDC_R(0.0) ? HDC_R(-1.0) : HDC_R(0.0));
+            s = (sigma[i] > HDC_R(0.0)) ? HDC_R(1.0)
+                                        : ((sigma[i] < HDC_R(0.0)) ? HDC_R(-1.0) : HDC_R(0.0));
         }
         us[i] = -(p->rho[i] / p->b0[i]) * s;
     }
@@ -29,10 +32,11 @@ uint32_t hdc_sliding_torque(const hdc_sliding_params *p, unsigned n, const real_
                             real_t tau[])
 {
     uint32_t saturated = 0U;
-    unsigned i, j;
+    unsigned i;
+    unsigned j;
     for (i = 0U; i < n; ++i) {
         real_t u = u0[i];
-        if (b_full != 0) {
+        if (b_full != NULL) {
             for (j = 0U; j < n; ++j) {
                 u += b_full->e[i][j] * us[j];
             }
@@ -41,10 +45,10 @@ uint32_t hdc_sliding_torque(const hdc_sliding_params *p, unsigned n, const real_
         }
         if (u > p->tau_max[i]) {
             u = p->tau_max[i];
-            saturated |= 1UL << i;
+            saturated |= (uint32_t)1U << i;
         } else if (u < -p->tau_max[i]) {
             u = -p->tau_max[i];
-            saturated |= 1UL << i;
+            saturated |= (uint32_t)1U << i;
         } else {
             /* inside the actuator's range */
         }

@@ -1,8 +1,11 @@
 #include "hdc/small_matrix.h"
 
+#include <stddef.h>
+
 void hdc_mat_vec(unsigned rows, unsigned cols, const hdc_mat *a, const real_t x[], real_t y[])
 {
-    unsigned i, j;
+    unsigned i;
+    unsigned j;
     for (i = 0U; i < rows; ++i) {
         real_t acc = HDC_R(0.0);
         for (j = 0U; j < cols; ++j) {
@@ -15,7 +18,8 @@ void hdc_mat_vec(unsigned rows, unsigned cols, const hdc_mat *a, const real_t x[
 void hdc_mat_t_vec(unsigned rows, unsigned cols, const hdc_mat *a, const real_t x[],
                    real_t y[])
 {
-    unsigned i, j;
+    unsigned i;
+    unsigned j;
     for (j = 0U; j < cols; ++j) {
         real_t acc = HDC_R(0.0);
         for (i = 0U; i < rows; ++i) {
@@ -30,9 +34,11 @@ int hdc_mat_solve(unsigned n, const hdc_mat *a, const real_t b[], real_t x[], re
     real_t m[HDC_MAX_JOINTS][HDC_MAX_JOINTS];
     real_t rhs[HDC_MAX_JOINTS];
     real_t d = HDC_R(1.0);
-    unsigned i, j, k;
+    unsigned i;
+    unsigned j;
+    unsigned k;
 
-    if (n == 0U || n > (unsigned)HDC_MAX_JOINTS) {
+    if ((n == 0U) || (n > (unsigned)HDC_MAX_JOINTS)) {
         return -1;
     }
     for (i = 0U; i < n; ++i) {
@@ -73,14 +79,17 @@ int hdc_mat_solve(unsigned n, const hdc_mat *a, const real_t b[], real_t x[], re
             rhs[i] -= f * rhs[k];
         }
     }
-    for (i = n; i-- > 0U;) {
-        real_t acc = rhs[i];
+    /* back substitution, rows n-1 down to 0 */
+    for (k = n; k > 0U; --k) {
+        real_t acc;
+        i = k - 1U;
+        acc = rhs[i];
         for (j = i + 1U; j < n; ++j) {
             acc -= m[i][j] * x[j];
         }
         x[i] = acc / m[i][i];
     }
-    if (det != 0) {
+    if (det != NULL) {
         *det = d;
     }
     return 0;

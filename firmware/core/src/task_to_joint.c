@@ -14,7 +14,9 @@ bool hdc_task_to_joint(unsigned n_joints, const hdc_arm_kinematics *kin,
     real_t det = HDC_R(0.0);
     real_t manip;
     bool damped = false;
-    unsigned i, j, k;
+    unsigned i;
+    unsigned j;
+    unsigned k;
 
     for (i = 0U; i < n_joints; ++i) {
         y[i] = HDC_R(0.0);
@@ -47,7 +49,7 @@ bool hdc_task_to_joint(unsigned n_joints, const hdc_arm_kinematics *kin,
     }
     manip = hdc_sqrt(hdc_abs(det));
     if (manip < singularity->manipulability_threshold) {
-        const real_t ratio = HDC_R(1.0) - manip / singularity->manipulability_threshold;
+        const real_t ratio = HDC_R(1.0) - (manip / singularity->manipulability_threshold);
         const real_t lambda2 = singularity->damping_max * singularity->damping_max * ratio * ratio;
         for (i = 0U; i < n_joints; ++i) {
             jjt.e[i][i] += lambda2;

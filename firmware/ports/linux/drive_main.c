@@ -20,6 +20,7 @@
 #include <errno.h>
 #include <poll.h>
 #include <signal.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,7 +48,7 @@ typedef struct {
     const char *config_path;
     const char *store_path;
     const char *stats_path;
-    int master;
+    bool master;
     long sync_watchdog_ms;
     long deadline_us;
     long cycles;
@@ -68,26 +69,28 @@ typedef struct {
 static long long now_ns(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ((long long)ts.tv_sec * 1000000000LL) + ts.tv_nsec;
 }
 
 static void sleep_until(long long t_ns)
 {
     struct timespec ts;
-    ts.tv_sec = (time_t)(t_ns / 1000000000LL);
+    const long long sec = t_ns / 1000000000LL;
+    ts.tv_sec = (time_t)sec;
     ts.tv_nsec = (long)(t_ns % 1000000000LL);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !stop_requested) {
+    while ((clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR)
+           && !stop_requested) {
     }
 }
 
-static int flush_tx(int fd, hdc_drive *drive)
+static int flush_drive_tx(int fd, hdc_drive *drive)
 {
     hdc_can_frame f;
     while (hdc_drive_pop_tx(drive, &f)) {
         if (hdc_socketcan_write(fd, &f) != 0) {
             /* a full TX queue on the interface: the frame is lost, the peer's E2E sees it */
-            if (errno != ENOBUFS && errno != EAGAIN) {
+            if ((errno != ENOBUFS) && (errno != EAGAIN)) {
                 perror("hdc-drive: write");
                 return -1;
             }
@@ -107,15 +110,17 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
         struct pollfd p;
         struct timespec wait;
         long long left = t_end_ns - now_ns();
+        long long left_s;
         int r;
-        if (stop_requested || left <= 0 || (until_complete && hdc_drive_cycle_complete(drive))) {
+        if (stop_requested || (left <= 0) || (until_complete && hdc_drive_cycle_complete(drive))) {
             return 0;
         }
         p.fd = fd;
         p.events = POLLIN;
         p.revents = 0;
         /* ppoll: a nanosecond timeout, so waiting never overshoots the cycle's deadline */
-        wait.tv_sec = (time_t)(left / 1000000000LL);
+        left_s = left / 1000000000LL;
+        wait.tv_sec = (time_t)left_s;
         wait.tv_nsec = (long)(left % 1000000000LL);
         r = ppoll(&p, 1, &wait, NULL);
         if (r < 0) {
@@ -143,10 +148,10 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
                     st->tick_max_ns = (unsigned long)dt;
                 }
             }
-            if (flush_tx(fd, drive) != 0) {
+            if (flush_drive_tx(fd, drive) != 0) {
                 return -1;
             }
-            if (until_sync && f.id == 0x080U) {
+            if (until_sync && (f.id == 0x080U)) {
                 return 1;
             }
         }
@@ -155,9 +160,10 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
 
 static void record_latency(timing_stats *st, long long ns)
 {
-    const unsigned long us = ns > 0 ? (unsigned long)(ns / 1000LL) : 0UL;
+    const long long ns_us = ns / 1000LL;
+    const unsigned long us = (ns > 0) ? (unsigned long)ns_us : 0UL;
     const unsigned long bin = us / LATENCY_BIN_US;
-    st->latency_hist[bin < LATENCY_BINS ? bin : LATENCY_BINS - 1U]++;
+    st->latency_hist[(bin < LATENCY_BINS) ? bin : (LATENCY_BINS - 1U)]++;
     st->latency_count++;
     if (us > st->latency_max_us) {
         st->latency_max_us = us;
@@ -172,7 +178,7 @@ static unsigned long percentile_us(const timing_stats *st, double q)
     for (i = 0U; i < LATENCY_BINS; ++i) {
         seen += st->latency_hist[i];
         if (seen > want) {
-            return (unsigned long)(i + 1U) * LATENCY_BIN_US;
+            return ((unsigned long)i + 1UL) * LATENCY_BIN_US;
         }
     }
     return st->latency_max_us;
@@ -189,7 +195,7 @@ static void write_stats(const options *o, const timing_stats *st, const hdc_driv
         perror("hdc-drive: stats file");
         return;
     }
-    fprintf(f, "{\n  \"mode\": \"%s\",\n  \"cycles\": %lu,\n  \"deadline_misses\": %lu,\n"
+    (void)fprintf(f, "{\n  \"mode\": \"%s\",\n  \"cycles\": %lu,\n  \"deadline_misses\": %lu,\n"
                "  \"late_wakeups\": %lu,\n  \"max_wake_late_us\": %lu,\n"
                "  \"sync_to_torque_us\": {\"p50\": %lu, \"p99\": %lu, \"max\": %lu, \"bin_us\": %u},\n"
                "  \"tick_max_ns\": %lu,\n  \"e2e_errors\": %lu,\n  \"final_state\": %d,\n"
@@ -198,14 +204,14 @@ static void write_stats(const options *o, const timing_stats *st, const hdc_driv
             st->max_wake_late_us, percentile_us(st, 0.50), percentile_us(st, 0.99),
             st->latency_max_us, LATENCY_BIN_US, st->tick_max_ns,
             (unsigned long)drive->e2e_errors, (int)drive->state, (unsigned)drive->fault_bits);
-    fclose(f);
+    (void)fclose(f);
 }
 
 static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *st)
 {
-    const int watched = o->sync_watchdog_ms > 0;
+    const bool watched = (o->sync_watchdog_ms > 0);
     /* unwatched: wake once a second all the same, to see a stop request */
-    const long long watchdog = watched ? o->sync_watchdog_ms * 1000000LL : 1000000000LL;
+    const long long watchdog = watched ? (o->sync_watchdog_ms * 1000000LL) : 1000000000LL;
     long long last = now_ns();
     while (!stop_requested) {
         const int r = service(fd, drive, last + watchdog, 0, 1, st);
@@ -215,17 +221,19 @@ static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *
         if (r == 1) {
             st->cycles++;
             last = now_ns();
-            if (o->cycles > 0 && (long)st->cycles >= o->cycles) {
+            if ((o->cycles > 0) && ((long)st->cycles >= o->cycles)) {
                 break;
             }
         } else if (!stop_requested && !watched) {
             last = now_ns(); /* simulated time: waiting for the master is not a fault */
         } else if (!stop_requested) {
             hdc_drive_sync_timeout(drive); /* a watchdog period without SYNC */
-            if (flush_tx(fd, drive) != 0) {
+            if (flush_drive_tx(fd, drive) != 0) {
                 return -1;
             }
             last = now_ns();
+        } else {
+            /* a stop request: the loop ends */
         }
     }
     return 0;
@@ -233,49 +241,67 @@ static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *
 
 static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *st)
 {
-    const long long period = (long long)(hdc_config_joint_period(&drive->cfg) * 1e9f);
+    const float period_ns = hdc_config_joint_period(&drive->cfg) * 1e9f;
+    const long long period = (long long)period_ns;
     long long t_k = now_ns() + period;
-    while (!stop_requested && (o->cycles <= 0 || (long)st->cycles < o->cycles)) {
-        long long late, t_sync;
+    while (!stop_requested && ((o->cycles <= 0) || ((long)st->cycles < o->cycles))) {
+        long long late;
+        long long t_sync;
         sleep_until(t_k);
         late = now_ns() - t_k;
-        if (late > (long long)st->max_wake_late_us * 1000LL) {
-            st->max_wake_late_us = (unsigned long)(late / 1000LL);
+        if (late > ((long long)st->max_wake_late_us * 1000LL)) {
+            const long long late_us = late / 1000LL;
+            st->max_wake_late_us = (unsigned long)late_us;
         }
-        if (late > period / 2) {
+        if (late > (period / 2)) {
             st->late_wakeups++;
         }
         hdc_drive_open_cycle(drive);
         t_sync = now_ns();
-        if (flush_tx(fd, drive) != 0) {
+        if (flush_drive_tx(fd, drive) != 0) {
             return -1;
         }
-        if (service(fd, drive, t_k + o->deadline_us * 1000LL, 1, 0, st) < 0) {
+        if (service(fd, drive, t_k + (o->deadline_us * 1000LL), 1, 0, st) < 0) {
             return -1;
         }
         if (!hdc_drive_cycle_complete(drive)) {
             st->deadline_misses++;
         }
         hdc_drive_close_cycle(drive);
-        if (flush_tx(fd, drive) != 0) {
+        if (flush_drive_tx(fd, drive) != 0) {
             return -1;
         }
         record_latency(st, now_ns() - t_sync);
         st->cycles++;
         /* frames between cycles (commands, set-points), then the next absolute deadline;
          * a cycle that overran does not shift the grid: its slot is simply lost */
-        if (service(fd, drive, t_k + period - period / 20, 0, 0, st) < 0) {
+        if (service(fd, drive, (t_k + period) - (period / 20), 0, 0, st) < 0) {
             return -1;
         }
         t_k += period;
         /* a cycle that overran by more than half a period gives up its slots; the grid of
          * absolute deadlines never shifts */
-        while (now_ns() - t_k > period / 2) {
+        while ((now_ns() - t_k) > (period / 2)) {
             t_k += period;
             st->late_wakeups++;
         }
     }
     return 0;
+}
+
+/* A whole decimal number: strtol's errno (range) and end pointer (trailing text) checked. */
+static bool parse_long(const char *text, long *value)
+{
+    char *end = NULL;
+    errno = 0;
+    *value = strtol(text, &end, 10);
+    return (errno == 0) && (end != text) && (*end == '\0');
+}
+
+static int bad_number(const char *option, const char *text)
+{
+    (void)fprintf(stderr, "hdc-drive: %s needs a whole number, not '%s'\n", option, text);
+    return -1;
 }
 
 static int parse(int argc, char **argv, options *o)
@@ -285,19 +311,19 @@ static int parse(int argc, char **argv, options *o)
     o->config_path = NULL;
     o->store_path = NULL;
     o->stats_path = NULL;
-    o->master = 0;
+    o->master = false;
     o->sync_watchdog_ms = 20;
     o->deadline_us = 800;
     o->cycles = 0;
     o->meas_hold_max = -1;
     for (i = 1; i < argc; ++i) {
         const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+        const char *v = ((i + 1) < argc) ? argv[i + 1] : NULL;
+        if ((strcmp(a, "--help") == 0) || (strcmp(a, "-h") == 0)) {
             return 1;
         }
         if (v == NULL) {
-            fprintf(stderr, "hdc-drive: %s needs a value\n", a);
+            (void)fprintf(stderr, "hdc-drive: %s needs a value\n", a);
             return -1;
         }
         if (strcmp(a, "--interface") == 0) {
@@ -309,38 +335,66 @@ static int parse(int argc, char **argv, options *o)
         } else if (strcmp(a, "--stats") == 0) {
             o->stats_path = v;
         } else if (strcmp(a, "--mode") == 0) {
-            if (strcmp(v, "master") != 0 && strcmp(v, "follow") != 0) {
-                fprintf(stderr, "hdc-drive: --mode is 'follow' or 'master', not '%s'\n", v);
+            if ((strcmp(v, "master") != 0) && (strcmp(v, "follow") != 0)) {
+                (void)fprintf(stderr, "hdc-drive: --mode is 'follow' or 'master', not '%s'\n", v);
                 return -1;
             }
-            o->master = strcmp(v, "master") == 0;
+            o->master = (strcmp(v, "master") == 0);
         } else if (strcmp(a, "--sync-watchdog-ms") == 0) {
-            o->sync_watchdog_ms = strtol(v, NULL, 10);
+            if (!parse_long(v, &o->sync_watchdog_ms)) {
+                return bad_number(a, v);
+            }
         } else if (strcmp(a, "--deadline-us") == 0) {
-            o->deadline_us = strtol(v, NULL, 10);
+            if (!parse_long(v, &o->deadline_us)) {
+                return bad_number(a, v);
+            }
         } else if (strcmp(a, "--cycles") == 0) {
-            o->cycles = strtol(v, NULL, 10);
+            if (!parse_long(v, &o->cycles)) {
+                return bad_number(a, v);
+            }
         } else if (strcmp(a, "--meas-hold-max") == 0) {
             const hdc_param_info *range = hdc_param_find((uint16_t)HDC_PARAM_MEAS_HOLD_MAX);
-            o->meas_hold_max = strtol(v, NULL, 10);
-            if (range == NULL || (double)o->meas_hold_max < (double)range->min
-                || (double)o->meas_hold_max > (double)range->max) { /* the table's range */
-                fprintf(stderr, "hdc-drive: --meas-hold-max must be in [%.0f, %.0f] cycles\n",
-                        range != NULL ? (double)range->min : 0.0,
-                        range != NULL ? (double)range->max : 0.0);
+            if (!parse_long(v, &o->meas_hold_max)) {
+                return bad_number(a, v);
+            }
+            if ((range == NULL) || ((double)o->meas_hold_max < (double)range->min)
+                || ((double)o->meas_hold_max > (double)range->max)) { /* the table's range */
+                (void)fprintf(stderr, "hdc-drive: --meas-hold-max must be in [%.0f, %.0f] cycles\n",
+                        (range != NULL) ? (double)range->min : 0.0,
+                        (range != NULL) ? (double)range->max : 0.0);
                 return -1;
             }
         } else {
-            fprintf(stderr, "hdc-drive: unknown option %s (try --help)\n", a);
+            (void)fprintf(stderr, "hdc-drive: unknown option %s (try --help)\n", a);
             return -1;
         }
         ++i;
     }
-    if (o->sync_watchdog_ms < 0 || o->deadline_us < 10) {
-        fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 0 (0: none), --deadline-us >= 10\n");
+    if ((o->sync_watchdog_ms < 0) || (o->deadline_us < 10)) {
+        (void)fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 0 (0: none), --deadline-us >= 10\n");
         return -1;
     }
     return 0;
+}
+
+/* What the boot log says of where the parameters came from. */
+static const char *origin_text(hdc_store_origin origin)
+{
+    switch (origin) {
+    case HDC_STORE_ORIGIN_LOADED:
+        return "loaded from the store";
+    case HDC_STORE_ORIGIN_REJECTED:
+        return "REJECTED from the store: defaults; FAULT STORE until acknowledged (clear)";
+    case HDC_STORE_ORIGIN_CORRUPT:
+        return "CORRUPT store (no valid copy): defaults; FAULT STORE until acknowledged (clear)";
+    case HDC_STORE_ORIGIN_RECOVERED:
+        return "RECOVERED: one copy damaged, the other loaded (maybe older than the last save); "
+               "FAULT STORE until acknowledged (clear)";
+    case HDC_STORE_ORIGIN_DEFAULTS:
+        return "defaults (the store is erased)";
+    default:
+        return "from the configuration (no store)";
+    }
 }
 
 int main(int argc, char **argv)
@@ -353,16 +407,17 @@ int main(int argc, char **argv)
     hdc_drive_limits limits;
     options o;
     struct sigaction sa;
-    int fd, rc;
+    int fd;
+    int rc;
     hdc_status st;
 
     rc = parse(argc, argv, &o);
     if (rc != 0) {
-        fprintf(rc > 0 ? stdout : stderr,
+        (void)fprintf((rc > 0) ? stdout : stderr,
                 "usage: hdc-drive [--interface vcan0] [--store FILE | --config FILE] [--mode follow|master]\n"
                 "                 [--sync-watchdog-ms 20 (0: none)] [--deadline-us 800] [--cycles N]\n"
                 "                 [--stats FILE] [--meas-hold-max 3]\n");
-        return rc > 0 ? 0 : 2;
+        return (rc > 0) ? 0 : 2;
     }
     if (o.config_path != NULL) {
         if (hdc_config_file_load(o.config_path, &cfg) != 0) {
@@ -377,49 +432,40 @@ int main(int argc, char **argv)
     }
     st = hdc_drive_init(&drive, &cfg, &limits);
     if (st != HDC_OK) {
-        fprintf(stderr, "hdc-drive: the drive refused the configuration: %s\n", hdc_status_name(st));
+        (void)fprintf(stderr, "hdc-drive: the drive refused the configuration: %s\n", hdc_status_name(st));
         return 2;
     }
     if (o.store_path != NULL) {
         if (o.config_path != NULL) {
-            fprintf(stderr, "hdc-drive: --store and --config exclude each other\n");
+            (void)fprintf(stderr, "hdc-drive: --store and --config exclude each other\n");
             return 2;
         }
-        if (hdc_flash_file_open(&store_file, &store, o.store_path, 2048U, 2U) != HDC_FLASH_OK) {
-            fprintf(stderr, "hdc-drive: cannot use %s as the parameter store\n", o.store_path);
+        if (hdc_flash_file_open(&store_file, &store, o.store_path, 2048U, 2U)
+            != (int)HDC_FLASH_OK) {
+            (void)fprintf(stderr, "hdc-drive: cannot use %s as the parameter store\n", o.store_path);
             return 2;
         }
     }
-    hdc_drive_boot(&drive, o.store_path != NULL ? &store : NULL);
-    fprintf(stderr, "hdc-drive: parameters %s\n",
-            drive.store_origin == HDC_STORE_ORIGIN_LOADED ? "loaded from the store"
-            : drive.store_origin == HDC_STORE_ORIGIN_REJECTED
-                ? "REJECTED from the store: defaults; FAULT STORE until acknowledged (clear)"
-            : drive.store_origin == HDC_STORE_ORIGIN_CORRUPT
-                ? "CORRUPT store (no valid copy): defaults; FAULT STORE until acknowledged (clear)"
-            : drive.store_origin == HDC_STORE_ORIGIN_RECOVERED
-                ? "RECOVERED: one copy damaged, the other loaded (maybe older than the last save); "
-                  "FAULT STORE until acknowledged (clear)"
-            : drive.store_origin == HDC_STORE_ORIGIN_DEFAULTS ? "defaults (the store is erased)"
-            : "from the configuration (no store)");
+    hdc_drive_boot(&drive, (o.store_path != NULL) ? &store : NULL);
+    (void)fprintf(stderr, "hdc-drive: parameters %s\n", origin_text(drive.store_origin));
     fd = hdc_socketcan_open(o.ifname);
     if (fd < 0) {
         return 2;
     }
-    memset(&sa, 0, sizeof sa);
+    (void)memset(&sa, 0, sizeof(sa));
     sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    fprintf(stderr, "hdc-drive: on %s, %s mode, joint period %.0f us\n", o.ifname,
+    (void)sigaction(SIGINT, &sa, NULL);
+    (void)sigaction(SIGTERM, &sa, NULL);
+    (void)fprintf(stderr, "hdc-drive: on %s, %s mode, joint period %.0f us\n", o.ifname,
             o.master ? "cycle master" : "follower", (double)hdc_config_joint_period(&cfg) * 1e6);
     rc = o.master ? run_master(fd, &drive, &o, &stats) : run_follow(fd, &drive, &o, &stats);
     hdc_drive_shutdown(&drive); /* zero torque before leaving */
-    (void)flush_tx(fd, &drive);
-    close(fd);
+    (void)flush_drive_tx(fd, &drive);
+    (void)close(fd);
     if (o.store_path != NULL) {
         hdc_flash_file_close(&store_file);
     }
     write_stats(&o, &stats, &drive);
-    fprintf(stderr, "hdc-drive: stopped after %lu cycles, zero torque commanded\n", stats.cycles);
-    return rc == 0 ? 0 : 1;
+    (void)fprintf(stderr, "hdc-drive: stopped after %lu cycles, zero torque commanded\n", stats.cycles);
+    return (rc == 0) ? 0 : 1;
 }

@@ -21,16 +21,15 @@ static int ff_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len);
 static int ff_erase_page(void *ctx, uint32_t page);
 static int ff_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t len);
 
-static const hdc_flash_ops FLASH_FILE_OPS = {ff_read, ff_erase_page, ff_program};
-
 /* pread/pwrite may transfer less than asked and may be interrupted: loop until done. A read
  * at end of file (0 bytes) is an error here, since the file's size was checked at open. */
 static int read_all(int fd, uint32_t offset, uint8_t *dst, uint32_t len)
 {
     uint32_t done = 0U;
     while (done < len) {
-        ssize_t r = pread(fd, dst + done, (size_t)(len - done), (off_t)(offset + done));
-        if (r < 0 && errno == EINTR) {
+        const uint32_t rest = len - done;
+        ssize_t r = pread(fd, &dst[done], (size_t)rest, (off_t)offset + (off_t)done);
+        if ((r < 0) && (errno == EINTR)) {
             continue;
         }
         if (r <= 0) {
@@ -45,8 +44,9 @@ static int write_all(int fd, uint32_t offset, const uint8_t *src, uint32_t len)
 {
     uint32_t done = 0U;
     while (done < len) {
-        ssize_t w = pwrite(fd, src + done, (size_t)(len - done), (off_t)(offset + done));
-        if (w < 0 && errno == EINTR) {
+        const uint32_t rest = len - done;
+        ssize_t w = pwrite(fd, &src[done], (size_t)rest, (off_t)offset + (off_t)done);
+        if ((w < 0) && (errno == EINTR)) {
             continue;
         }
         if (w <= 0) {
@@ -61,11 +61,13 @@ static int write_all(int fd, uint32_t offset, const uint8_t *src, uint32_t len)
 static int fill_erased(int fd, uint32_t offset, uint32_t len)
 {
     uint8_t ones[IO_CHUNK];
-    uint32_t off, n;
-    memset(ones, 0xFF, sizeof ones);
+    uint32_t off;
+    uint32_t n;
+    (void)memset(ones, 0xFF, sizeof(ones));
     for (off = 0U; off < len; off += n) {
-        n = len - off < (uint32_t)IO_CHUNK ? len - off : (uint32_t)IO_CHUNK;
-        if (write_all(fd, offset + off, ones, n) != HDC_FLASH_OK) {
+        const uint32_t rest = len - off;
+        n = (rest < (uint32_t)IO_CHUNK) ? rest : (uint32_t)IO_CHUNK;
+        if (write_all(fd, offset + off, ones, n) != (int)HDC_FLASH_OK) {
             return HDC_FLASH_E_IO;
         }
     }
@@ -85,10 +87,10 @@ static int durable(int fd)
 static int ff_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
 {
     const hdc_flash_file *ff = (const hdc_flash_file *)ctx;
-    if (ff == NULL || ff->fd < 0) {
+    if ((ff == NULL) || (ff->fd < 0)) {
         return HDC_FLASH_E_IO;
     }
-    if (offset > ff->size || len > ff->size - offset || (dst == NULL && len > 0U)) {
+    if ((offset > ff->size) || (len > (ff->size - offset)) || ((dst == NULL) && (len > 0U))) {
         return HDC_FLASH_E_RANGE;
     }
     return read_all(ff->fd, offset, dst, len);
@@ -97,13 +99,13 @@ static int ff_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
 static int ff_erase_page(void *ctx, uint32_t page)
 {
     const hdc_flash_file *ff = (const hdc_flash_file *)ctx;
-    if (ff == NULL || ff->fd < 0) {
+    if ((ff == NULL) || (ff->fd < 0)) {
         return HDC_FLASH_E_IO;
     }
     if (page >= ff->page_count) {
         return HDC_FLASH_E_RANGE;
     }
-    if (fill_erased(ff->fd, page * ff->page_size, ff->page_size) != HDC_FLASH_OK) {
+    if (fill_erased(ff->fd, page * ff->page_size, ff->page_size) != (int)HDC_FLASH_OK) {
         return HDC_FLASH_E_IO;
     }
     return durable(ff->fd);
@@ -113,22 +115,25 @@ static int ff_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t l
 {
     const hdc_flash_file *ff = (const hdc_flash_file *)ctx;
     uint8_t cur[IO_CHUNK];
-    uint32_t off, n, i;
-    if (ff == NULL || ff->fd < 0) {
+    uint32_t off;
+    uint32_t n;
+    uint32_t i;
+    if ((ff == NULL) || (ff->fd < 0)) {
         return HDC_FLASH_E_IO;
     }
-    if (offset > ff->size || len > ff->size - offset || (src == NULL && len > 0U)) {
+    if ((offset > ff->size) || (len > (ff->size - offset)) || ((src == NULL) && (len > 0U))) {
         return HDC_FLASH_E_RANGE;
     }
-    if (offset % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT != 0U
-        || len % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT != 0U) {
+    if (((offset % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT) != 0U)
+        || ((len % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT) != 0U)) {
         return HDC_FLASH_E_ALIGN;
     }
     /* NOR: every target byte must be erased, checked in full before anything is written,
      * so a refused program leaves the file as it was (as the flash controller does). */
     for (off = 0U; off < len; off += n) {
-        n = len - off < (uint32_t)IO_CHUNK ? len - off : (uint32_t)IO_CHUNK;
-        if (read_all(ff->fd, offset + off, cur, n) != HDC_FLASH_OK) {
+        const uint32_t rest = len - off;
+        n = (rest < (uint32_t)IO_CHUNK) ? rest : (uint32_t)IO_CHUNK;
+        if (read_all(ff->fd, offset + off, cur, n) != (int)HDC_FLASH_OK) {
             return HDC_FLASH_E_IO;
         }
         for (i = 0U; i < n; ++i) {
@@ -140,7 +145,7 @@ static int ff_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t l
     if (len == 0U) {
         return HDC_FLASH_OK;
     }
-    if (write_all(ff->fd, offset, src, len) != HDC_FLASH_OK) {
+    if (write_all(ff->fd, offset, src, len) != (int)HDC_FLASH_OK) {
         return HDC_FLASH_E_IO;
     }
     return durable(ff->fd);
@@ -155,31 +160,33 @@ static int create_erased(const char *path, uint32_t size)
     char tmp[PATH_BYTES];
     char dir[PATH_BYTES];
     const char *slash;
-    int fd, dfd, rc;
+    int fd;
+    int dfd;
+    int rc;
     size_t n = strlen(path);
-    if (n + sizeof ".new" > sizeof tmp) {
-        fprintf(stderr, "flash file: path too long: %s\n", path);
+    if ((n + sizeof(".new")) > sizeof(tmp)) {
+        (void)fprintf(stderr, "flash file: path too long: %s\n", path);
         return HDC_FLASH_E_RANGE;
     }
-    memcpy(tmp, path, n);
-    memcpy(tmp + n, ".new", sizeof ".new");
-    fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    (void)memcpy(tmp, path, n);
+    (void)memcpy(&tmp[n], ".new", sizeof(".new"));
+    fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, S_IRUSR | S_IWUSR | S_IRGRP | S_IROTH);
     if (fd < 0) {
-        fprintf(stderr, "flash file: cannot create %s: %s\n", tmp, strerror(errno));
+        (void)fprintf(stderr, "flash file: cannot create %s: %s\n", tmp, strerror(errno));
         return HDC_FLASH_E_IO;
     }
     rc = fill_erased(fd, 0U, size);
-    if (rc == HDC_FLASH_OK) {
+    if (rc == (int)HDC_FLASH_OK) {
         rc = durable(fd);
     }
-    if (close(fd) != 0 && rc == HDC_FLASH_OK) {
+    if ((close(fd) != 0) && (rc == (int)HDC_FLASH_OK)) {
         rc = HDC_FLASH_E_IO;
     }
-    if (rc == HDC_FLASH_OK && rename(tmp, path) != 0) {
+    if ((rc == (int)HDC_FLASH_OK) && (rename(tmp, path) != 0)) {
         rc = HDC_FLASH_E_IO;
     }
-    if (rc != HDC_FLASH_OK) {
-        fprintf(stderr, "flash file: cannot create %s: %s\n", path, strerror(errno));
+    if (rc != (int)HDC_FLASH_OK) {
+        (void)fprintf(stderr, "flash file: cannot create %s: %s\n", path, strerror(errno));
         (void)unlink(tmp);
         return rc;
     }
@@ -188,9 +195,9 @@ static int create_erased(const char *path, uint32_t size)
         dir[0] = '.';
         dir[1] = '\0';
     } else {
-        n = (size_t)(slash - path);
-        n = n == 0U ? 1U : n; /* "/file": the root directory */
-        memcpy(dir, path, n);
+        n = strlen(path) - strlen(slash); /* the directory part: slash points into path */
+        n = (n == 0U) ? 1U : n; /* "/file": the root directory */
+        (void)memcpy(dir, path, n);
         dir[n] = '\0';
     }
     dfd = open(dir, O_RDONLY | O_CLOEXEC);
@@ -204,44 +211,47 @@ static int create_erased(const char *path, uint32_t size)
 int hdc_flash_file_open(hdc_flash_file *ff, hdc_flash *flash, const char *path,
                         uint32_t page_size, uint32_t page_count)
 {
+    static const hdc_flash_ops FLASH_FILE_OPS = {ff_read, ff_erase_page, ff_program};
     struct stat st;
     uint32_t size;
-    int fd, rc, err;
-    if (ff == NULL || flash == NULL || path == NULL) {
+    int fd;
+    int rc;
+    int err;
+    if ((ff == NULL) || (flash == NULL) || (path == NULL)) {
         return HDC_FLASH_E_RANGE;
     }
     ff->fd = -1;
     /* The size must fit a 32-bit off_t too (0x7FFFFFFF), for 32-bit hosts. */
-    if (page_size == 0U || page_count == 0U
-        || page_size % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT != 0U
-        || page_size > 0x7FFFFFFFUL / page_count) {
-        fprintf(stderr, "flash file: unusable geometry %lu x %lu\n", (unsigned long)page_size,
+    if ((page_size == 0U) || (page_count == 0U)
+        || ((page_size % (uint32_t)HDC_FLASH_FILE_WRITE_UNIT) != 0U)
+        || (page_size > (0x7FFFFFFFUL / page_count))) {
+        (void)fprintf(stderr, "flash file: unusable geometry %lu x %lu\n", (unsigned long)page_size,
                 (unsigned long)page_count);
         return HDC_FLASH_E_RANGE;
     }
     size = page_size * page_count;
     fd = open(path, O_RDWR | O_CLOEXEC);
-    if (fd < 0 && errno == ENOENT) {
+    if ((fd < 0) && (errno == ENOENT)) {
         rc = create_erased(path, size);
-        if (rc != HDC_FLASH_OK) {
+        if (rc != (int)HDC_FLASH_OK) {
             return rc;
         }
         fd = open(path, O_RDWR | O_CLOEXEC);
     }
     if (fd < 0) {
         err = errno; /* before fprintf, which may change it */
-        fprintf(stderr, "flash file: cannot open %s: %s\n", path, strerror(err));
+        (void)fprintf(stderr, "flash file: cannot open %s: %s\n", path, strerror(err));
         errno = err;
         /* a directory there is "not a store file", like a file of the wrong size */
-        return err == EISDIR ? HDC_FLASH_E_RANGE : HDC_FLASH_E_IO;
+        return (err == EISDIR) ? HDC_FLASH_E_RANGE : HDC_FLASH_E_IO;
     }
     if (fstat(fd, &st) != 0) {
-        fprintf(stderr, "flash file: cannot stat %s: %s\n", path, strerror(errno));
+        (void)fprintf(stderr, "flash file: cannot stat %s: %s\n", path, strerror(errno));
         (void)close(fd);
         return HDC_FLASH_E_IO;
     }
-    if (!S_ISREG(st.st_mode) || st.st_size != (off_t)size) {
-        fprintf(stderr, "flash file: %s is not a %lu-byte store (%lu x %lu pages); left as is\n",
+    if (!S_ISREG(st.st_mode) || (st.st_size != (off_t)size)) {
+        (void)fprintf(stderr, "flash file: %s is not a %lu-byte store (%lu x %lu pages); left as is\n",
                 path, (unsigned long)size, (unsigned long)page_count, (unsigned long)page_size);
         (void)close(fd);
         return HDC_FLASH_E_RANGE;
@@ -260,7 +270,7 @@ int hdc_flash_file_open(hdc_flash_file *ff, hdc_flash *flash, const char *path,
 
 void hdc_flash_file_close(hdc_flash_file *ff)
 {
-    if (ff != NULL && ff->fd >= 0) {
+    if ((ff != NULL) && (ff->fd >= 0)) {
         (void)close(ff->fd);
         ff->fd = -1;
     }

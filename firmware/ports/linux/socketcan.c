@@ -16,31 +16,31 @@ int hdc_socketcan_open(const char *ifname)
     struct sockaddr_can addr;
     struct ifreq ifr;
     int fd;
-    if (strlen(ifname) >= sizeof ifr.ifr_name) {
-        fprintf(stderr, "hdc-drive: interface name '%s' is too long\n", ifname);
+    if (strlen(ifname) >= sizeof(ifr.ifr_name)) {
+        (void)fprintf(stderr, "hdc-drive: interface name '%s' is too long\n", ifname);
         return -1;
     }
     fd = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (fd < 0) {
-        fprintf(stderr, "hdc-drive: cannot open a CAN socket (%s): does this kernel have "
+        (void)fprintf(stderr, "hdc-drive: cannot open a CAN socket (%s): does this kernel have "
                         "SocketCAN? (modprobe can_raw)\n", strerror(errno));
         return -1;
     }
-    memset(&ifr, 0, sizeof ifr);
-    strncpy(ifr.ifr_name, ifname, sizeof ifr.ifr_name - 1U);
+    (void)memset(&ifr, 0, sizeof(ifr));
+    (void)strncpy(ifr.ifr_name, ifname, sizeof(ifr.ifr_name) - 1U);
     if (ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
-        fprintf(stderr, "hdc-drive: no CAN interface '%s' (%s): create it, e.g. "
+        (void)fprintf(stderr, "hdc-drive: no CAN interface '%s' (%s): create it, e.g. "
                         "`ip link add dev %s type vcan && ip link set up %s`\n",
                 ifname, strerror(errno), ifname, ifname);
-        close(fd);
+        (void)close(fd);
         return -1;
     }
-    memset(&addr, 0, sizeof addr);
+    (void)memset(&addr, 0, sizeof(addr));
     addr.can_family = AF_CAN;
     addr.can_ifindex = ifr.ifr_ifindex;
-    if (bind(fd, (struct sockaddr *)&addr, sizeof addr) < 0) {
-        fprintf(stderr, "hdc-drive: cannot bind to '%s' (%s)\n", ifname, strerror(errno));
-        close(fd);
+    if (bind(fd, (struct sockaddr *)&addr, sizeof(addr)) < 0) {
+        (void)fprintf(stderr, "hdc-drive: cannot bind to '%s' (%s)\n", ifname, strerror(errno));
+        (void)close(fd);
         return -1;
     }
     return fd;
@@ -49,19 +49,20 @@ int hdc_socketcan_open(const char *ifname)
 int hdc_socketcan_read(int fd, hdc_can_frame *frame)
 {
     struct can_frame cf;
-    const ssize_t n = read(fd, &cf, sizeof cf);
+    const ssize_t n = read(fd, &cf, sizeof(cf));
     unsigned i;
     if (n < 0) {
-        return errno == EINTR || errno == EAGAIN ? 0 : -1;
+        return ((errno == EINTR) || (errno == EAGAIN)) ? 0 : -1;
     }
-    if ((size_t)n != sizeof cf || (cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0U
-        || cf.can_dlc > 8U) {
+    if (((size_t)n != sizeof(cf))
+        || ((cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0U)
+        || (cf.can_dlc > 8U)) {
         return 0; /* only classic 11-bit data frames are ours */
     }
     frame->id = cf.can_id & CAN_SFF_MASK;
     frame->dlc = cf.can_dlc;
     for (i = 0U; i < 8U; ++i) {
-        frame->data[i] = i < cf.can_dlc ? cf.data[i] : 0U;
+        frame->data[i] = (i < cf.can_dlc) ? cf.data[i] : 0U;
     }
     return 1;
 }
@@ -69,9 +70,9 @@ int hdc_socketcan_read(int fd, hdc_can_frame *frame)
 int hdc_socketcan_write(int fd, const hdc_can_frame *frame)
 {
     struct can_frame cf;
-    memset(&cf, 0, sizeof cf);
+    (void)memset(&cf, 0, sizeof(cf));
     cf.can_id = frame->id & CAN_SFF_MASK;
     cf.can_dlc = frame->dlc;
-    memcpy(cf.data, frame->data, frame->dlc);
-    return write(fd, &cf, sizeof cf) == (ssize_t)sizeof cf ? 0 : -1;
+    (void)memcpy(cf.data, frame->data, frame->dlc);
+    return (write(fd, &cf, sizeof(cf)) == (ssize_t)sizeof(cf)) ? 0 : -1;
 }

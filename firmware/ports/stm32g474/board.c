@@ -9,6 +9,7 @@
 #define GPIOA ((hdc_g4_gpio_regs *)HDC_G4_GPIOA_ADDR)
 #define TIM6 ((hdc_g4_basic_timer_regs *)HDC_G4_TIM6_ADDR)
 #define IWDG ((hdc_g4_iwdg_regs *)HDC_G4_IWDG_ADDR)
+#define WWDG ((hdc_g4_wwdg_regs *)HDC_G4_WWDG_ADDR)
 #define FDCAN1 ((hdc_g4_fdcan_regs *)HDC_G4_FDCAN1_ADDR)
 
 /* Cortex-M4 system control space, ARMv7-M architecture reference manual B3.2 / C1.8 */
@@ -19,9 +20,11 @@
 #define DWT_CYCCNT (*(volatile uint32_t *)0xE0001004UL)
 #define DEMCR_TRCENA (1UL << 24)
 #define DWT_CTRL_CYCCNTENA (1UL << 0)
-/* DBGMCU_APB1FZR1 (RM0440 chapter 47, debug support): stop IWDG and TIM6 while halted */
+/* DBGMCU_APB1FZR1 (RM0440 chapter 47, debug support): stop the watchdogs and TIM6 while
+ * halted */
 #define DBGMCU_APB1FZR1 (*(volatile uint32_t *)0xE0042008UL)
 #define DBG_TIM6_STOP (1UL << 4)
+#define DBG_WWDG_STOP (1UL << 11)
 #define DBG_IWDG_STOP (1UL << 12)
 
 #define WAIT_POLLS 1000000UL
@@ -38,6 +41,7 @@ typedef char hdc_g4_hse_divides_to_4mhz[((HDC_G4_HSE_HZ % PLL_INPUT_HZ) == 0UL &
 hdc_g4_fdcan_regs *hdc_g4_fdcan1(void) { return FDCAN1; }
 volatile uint32_t *hdc_g4_fdcan1_ram(void) { return (volatile uint32_t *)HDC_G4_SRAMCAN_ADDR; }
 hdc_g4_flash_regs *hdc_g4_flash_regs_block(void) { return FLASHR; }
+hdc_g4_wwdg_regs *hdc_g4_wwdg_block(void) { return WWDG; }
 volatile uint32_t *hdc_g4_store_region(void)
 {
     return (volatile uint32_t *)(HDC_G4_FLASH_ADDR + HDC_G4_STORE_OFFSET);
@@ -179,9 +183,17 @@ void hdc_g4_watchdog_feed(void)
 
 bool hdc_g4_reset_by_watchdog(void)
 {
-    const bool by_watchdog = (RCC->CSR & HDC_RCC_CSR_IWDGRSTF) != 0U;
+    const bool by_watchdog = (RCC->CSR & (HDC_RCC_CSR_IWDGRSTF | HDC_RCC_CSR_WWDGRSTF)) != 0U;
     RCC->CSR |= HDC_RCC_CSR_RMVF;
     return by_watchdog;
+}
+
+void hdc_g4_wwdg_board_init(void)
+{
+    /* RM0440 7.4.17 (APB1ENR1.WWDGEN); the WWDG counts PCLK1 (43.3.4) */
+    RCC->APB1ENR1 |= HDC_RCC_APB1ENR1_WWDGEN;
+    (void)RCC->APB1ENR1; /* the clock is on before the first WWDG access */
+    DBGMCU_APB1FZR1 |= DBG_WWDG_STOP;
 }
 
 void hdc_g4_cycle_counter_init(void)

@@ -1,5 +1,5 @@
 /* The STM32G474 board layer: fixed addresses (RM0440 2.2.2, memory map), clocks, the CAN
- * pins, the joint timer, the watchdog and the cycle counter. Only this file and board.c
+ * pins, the joint timer, the watchdogs and the cycle counter. Only this file and board.c
  * know absolute peripheral addresses; the drivers get pointers from here.
  *
  * Board assumptions (NUCLEO-G474RE-like; override with -D at build time):
@@ -22,6 +22,7 @@
 
 /* Peripheral base addresses, RM0440 2.2.2 table 4 */
 #define HDC_G4_TIM6_ADDR 0x40001000UL
+#define HDC_G4_WWDG_ADDR 0x40002C00UL
 #define HDC_G4_IWDG_ADDR 0x40003000UL
 #define HDC_G4_FDCAN1_ADDR 0x40006400UL
 #define HDC_G4_PWR_ADDR 0x40007000UL
@@ -52,6 +53,7 @@ typedef enum {
 hdc_g4_fdcan_regs *hdc_g4_fdcan1(void);
 volatile uint32_t *hdc_g4_fdcan1_ram(void);
 hdc_g4_flash_regs *hdc_g4_flash_regs_block(void);
+hdc_g4_wwdg_regs *hdc_g4_wwdg_block(void);
 volatile uint32_t *hdc_g4_store_region(void);
 
 /* SYSCLK 170 MHz: flash 4 wait states, range 1 boost mode, PLL (M, N = 85, R = 2). */
@@ -68,7 +70,12 @@ void hdc_g4_joint_timer_ack(void);     /* in the TIM6 ISR: clear UIF */
 /* IWDG from the LSI (~32 kHz), timeout_ms 2..4095; frozen while a debugger halts the core. */
 bool hdc_g4_watchdog_start(uint32_t timeout_ms);
 void hdc_g4_watchdog_feed(void);
-bool hdc_g4_reset_by_watchdog(void); /* RCC_CSR.IWDGRSTF of this boot (flags then cleared) */
+/* RCC_CSR.IWDGRSTF or WWDGRSTF of this boot (the flags are then cleared) */
+bool hdc_g4_reset_by_watchdog(void);
+
+/* The window watchdog's bus clock (RCC_APB1ENR1.WWDGEN) and its freeze while a debugger
+ * halts the core (DBGMCU); the WWDG itself is started by wwdg.c. */
+void hdc_g4_wwdg_board_init(void);
 
 /* DWT cycle counter (SYSCLK cycles), ARMv7-M C1.8 */
 void hdc_g4_cycle_counter_init(void);

@@ -5,7 +5,9 @@
 #include "board.h"
 #include "hdc_can.h"
 
-#define MIN_JOINT_PERIOD_US 50U
+/* The shortest period the WWDG can bracket with its margins at 170 MHz (wwdg.h rules (1)-(5)
+ * hold for every period from 211 us; tests/stm32 checks 250 us .. 40 ms). */
+#define MIN_JOINT_PERIOD_US 250U
 #define MAX_JOINT_PERIOD_US 40000U  /* 1.5 periods must fit TIM6's 16-bit counter at 1 MHz */
 #define RX_PER_POLL ((uint32_t)HDC_FDCAN_RX_RING)
 
@@ -32,15 +34,52 @@ static uint32_t cycles_to_ns(uint32_t cycles)
     return ns > 0xFFFFFFFFULL ? 0xFFFFFFFFUL : (uint32_t)ns;
 }
 
+/* ---- the parameter store behind the watchdog hold ---------------------------------------
+ * A SAVE erases two pages and programs ~1 KiB inside one loop pass (tens of ms): before each
+ * erase or program the WWDG is held (wwdg.h), and only while the arm is not under control
+ * (the drive refuses SAVE then too; here a write is refused outright). */
+static bool flash_writes_allowed(const hdc_g4_drive_port *port)
+{
+    return port->drive.state != HDC_DRIVE_ARMED && port->drive.state != HDC_DRIVE_RUNNING;
+}
+
+static int guarded_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
+{
+    const hdc_g4_drive_port *port = (const hdc_g4_drive_port *)ctx;
+    return port->medium->ops->read(port->medium->ctx, offset, dst, len);
+}
+
+static int guarded_erase(void *ctx, uint32_t page)
+{
+    hdc_g4_drive_port *port = (hdc_g4_drive_port *)ctx;
+    if (!flash_writes_allowed(port)) {
+        return HDC_FLASH_E_IO;
+    }
+    hdc_g4_wwdg_hold(&port->wwdg);
+    return port->medium->ops->erase_page(port->medium->ctx, page);
+}
+
+static int guarded_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t len)
+{
+    hdc_g4_drive_port *port = (hdc_g4_drive_port *)ctx;
+    if (!flash_writes_allowed(port)) {
+        return HDC_FLASH_E_IO;
+    }
+    hdc_g4_wwdg_hold(&port->wwdg);
+    return port->medium->ops->program(port->medium->ctx, offset, src, len);
+}
+
+static const hdc_flash_ops GUARDED_OPS = {guarded_read, guarded_erase, guarded_program};
+
 hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
                                   const volatile uint32_t *joint_ticks, const hdc_flash *store,
-                                  bool master)
+                                  hdc_g4_wwdg_regs *wwdg_regs, bool master)
 {
     hdc_config cfg;
     hdc_drive_limits limits;
     hdc_status st;
     real_t period_us;
-    if (port == 0 || can == 0 || joint_ticks == 0) {
+    if (port == 0 || can == 0 || joint_ticks == 0 || wwdg_regs == 0) {
         return HDC_E_NULL;
     }
     hdc_config_paper_defaults(&cfg);
@@ -49,7 +88,18 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
     if (st != HDC_OK) {
         return st;
     }
-    hdc_drive_boot(&port->drive, store); /* the stored set over the defaults, or defaults */
+    port->wwdg_regs = 0;
+    port->wwdg.regs = 0; /* not started: a hold during the boot below does nothing */
+    port->wwdg.held = false;
+    port->wwdg.holds = 0U;
+    port->medium = store;
+    if (store != 0) {
+        port->guarded = *store;
+        port->guarded.ops = &GUARDED_OPS;
+        port->guarded.ctx = port;
+    }
+    /* the stored set over the defaults, or defaults */
+    hdc_drive_boot(&port->drive, store != 0 ? &port->guarded : 0);
     period_us = hdc_config_joint_period(&port->drive.cfg) * HDC_R(1e6);
     if (!(period_us >= (real_t)MIN_JOINT_PERIOD_US && period_us <= (real_t)MAX_JOINT_PERIOD_US)) {
         return HDC_E_JOINT_RATIO; /* also false for a NaN */
@@ -58,15 +108,30 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
     port->joint_ticks = joint_ticks;
     port->master = master;
     port->joint_period_us = (uint32_t)(period_us + HDC_R(0.5));
+    if (!hdc_g4_wwdg_config_for(HDC_G4_SYSCLK_HZ, port->joint_period_us, &port->wwdg_cfg)) {
+        return HDC_E_JOINT_RATIO; /* too short for the WWDG's counter step */
+    }
+    port->wwdg_regs = wwdg_regs;
+    hdc_g4_seqmon_init(&port->seq, &port->wwdg, master);
+    port->tick_cycle = 0U;
+    port->tick_cycle_known = false;
     port->last_ticks = *joint_ticks;
-    port->sync_seen = false;
     port->cycle_open = false;
     port->cycle_opened_at = 0U;
     port->deadline_cycles = (port->joint_period_us * (HDC_G4_SYSCLK_HZ / 1000000UL) / 10U) * 6U;
     port->late_ticks = 0U;
     port->tx_refused = 0U;
     port->tick_max_ns = 0U;
+    port->sync_refused = 0U;
+    port->sync_timeouts = 0U;
     return HDC_OK;
+}
+
+void hdc_g4_drive_port_start_watchdog(hdc_g4_drive_port *port)
+{
+    if (port != 0 && port->wwdg_regs != 0) {
+        hdc_g4_wwdg_start(&port->wwdg, port->wwdg_regs, &port->wwdg_cfg);
+    }
 }
 
 uint32_t hdc_g4_drive_port_timer_us(const hdc_g4_drive_port *port)
@@ -77,9 +142,19 @@ uint32_t hdc_g4_drive_port_timer_us(const hdc_g4_drive_port *port)
     return port->master ? port->joint_period_us : port->joint_period_us + port->joint_period_us / 2U;
 }
 
+/* Once the monitor has tripped the WWDG the part is resetting: nothing more may run (on the
+ * part nothing does; in the host tests the fake records the reset and the port goes inert). */
+static bool tripped(const hdc_g4_drive_port *port)
+{
+    return port->seq.failed;
+}
+
 static void flush_tx(hdc_g4_drive_port *port)
 {
     hdc_can_frame f;
+    if (tripped(port)) {
+        return;
+    }
     /* only pop what the TX FIFO can take: the rest waits in the drive's own queue */
     while (hdc_fdcan_tx_free(port->can) > 0U && hdc_drive_pop_tx(&port->drive, &f)) {
         hdc_fdcan_frame out;
@@ -104,14 +179,98 @@ static void report_tick(hdc_g4_drive_port *port, uint32_t t0)
     }
 }
 
-static bool close_cycle(hdc_g4_drive_port *port)
+/* ---- checkpoints from the drive's own evidence ------------------------------------------ */
+
+typedef struct {
+    uint8_t torque;  /* E2E counters of TORQUE_CMD and DRIVE_STATUS: each moves by one per */
+    uint8_t status;  /* frame protected, whether or not the TX queue had room */
+} tick_evidence;
+
+static tick_evidence evidence(const hdc_drive *drive)
 {
+    tick_evidence e;
+    e.torque = drive->tx_torque.counter;
+    e.status = drive->tx_status.counter;
+    return e;
+}
+
+/* The checkpoints of a joint tick the port asked for (a SYNC handed over, a master cycle
+ * closed): the drive took a new cycle number and protected one TORQUE_CMD (joint tick), and
+ * DRIVE_STATUS once on a task cycle (task tick). What it did is passed as it happened: a
+ * second torque is a repeated joint tick, a status on another cycle a task tick not due, and
+ * the monitor trips on those. False when the drive took nothing (a refused SYNC). */
+static bool check_tick(hdc_g4_drive_port *port, const tick_evidence *before)
+{
+    const hdc_drive *d = &port->drive;
+    const uint32_t torques = ((uint32_t)d->tx_torque.counter - before->torque) & 0xFU;
+    const uint32_t statuses = ((uint32_t)d->tx_status.counter - before->status) & 0xFU;
+    const bool new_cycle = d->cycle_known && (!port->tick_cycle_known || d->cycle != port->tick_cycle);
+    const bool task_cycle = d->cfg.joint_ratio == 0U || (d->cycle % d->cfg.joint_ratio) == 0U;
+    uint32_t i;
+    if (!new_cycle && torques == 0U && statuses == 0U) {
+        return false;
+    }
+    if (!new_cycle) {
+        hdc_g4_seqmon_fail(&port->seq); /* frames of a tick without a cycle */
+        return true;
+    }
+    port->tick_cycle = d->cycle;
+    port->tick_cycle_known = true;
+    for (i = 0U; i < torques; ++i) {
+        hdc_g4_seqmon_joint_tick(&port->seq, task_cycle);
+    }
+    for (i = 0U; i < statuses; ++i) {
+        hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TASK_TICK);
+    }
+    return true;
+}
+
+/* The end of a cycle: refresh the WWDG (or trip it). True when the cycle was in order. */
+static bool feed(hdc_g4_drive_port *port)
+{
+    return hdc_g4_seqmon_feed(&port->seq) != HDC_G4_FEED_TRIPPED;
+}
+
+/* Master: measurements in (or the deadline), the joint tick, its frames out. The refresh is
+ * at the next timer update. */
+static void close_cycle(hdc_g4_drive_port *port)
+{
+    const tick_evidence before = evidence(&port->drive);
     const uint32_t t0 = hdc_g4_cycles();
+    hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_MEASURE);
     hdc_drive_close_cycle(&port->drive);
     report_tick(port, t0);
+    if (!check_tick(port, &before)) {
+        hdc_g4_seqmon_fail(&port->seq); /* a closed cycle always ticks */
+    }
     port->cycle_open = false;
     flush_tx(port);
-    return true;
+    hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
+}
+
+/* Follower: SYNC(k) closes cycle k: the measurements before it are with the drive. */
+static bool sync_cycle(hdc_g4_drive_port *port, const hdc_can_frame *f)
+{
+    const tick_evidence before = evidence(&port->drive);
+    const uint32_t t0 = hdc_g4_cycles();
+    hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_MEASURE);
+    hdc_drive_receive(&port->drive, f); /* the control step */
+    report_tick(port, t0);
+    if (!check_tick(port, &before)) {
+        /* not a cycle: the timer runs on to the SYNC timeout of the last good SYNC */
+        hdc_g4_seqmon_abandon(&port->seq);
+        port->sync_refused = port->sync_refused == 0xFFFFFFFFUL ? port->sync_refused
+                                                                : port->sync_refused + 1U;
+        flush_tx(port);
+        return false;
+    }
+    /* a new 1.5-period window from this SYNC; a timer update raised before the restart
+     * belongs to the window this SYNC has just closed: it is not a timeout */
+    hdc_g4_joint_timer_restart();
+    port->last_ticks = *port->joint_ticks;
+    flush_tx(port);
+    hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
+    return feed(port);
 }
 
 bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
@@ -119,10 +278,10 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
     bool completed = false;
     hdc_fdcan_frame rx;
     uint32_t n, ticks;
-    if (port == 0) {
+    if (port == 0 || tripped(port)) {
         return false;
     }
-    for (n = 0U; n < RX_PER_POLL && hdc_fdcan_receive(port->can, &rx); ++n) {
+    for (n = 0U; n < RX_PER_POLL && !tripped(port) && hdc_fdcan_receive(port->can, &rx); ++n) {
         hdc_can_frame f;
         uint32_t i;
         f.id = rx.id;
@@ -131,21 +290,19 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
             f.data[i] = rx.data[i];
         }
         if (f.id == HDC_CAN_SYNC_FRAME_ID && !port->master) {
-            const uint32_t t0 = hdc_g4_cycles();
-            hdc_drive_receive(&port->drive, &f); /* closes the cycle: the control step */
-            report_tick(port, t0);
-            hdc_g4_joint_timer_restart();
-            port->sync_seen = true;
-            completed = true;
+            completed = sync_cycle(port, &f) || completed;
         } else {
             hdc_drive_receive(&port->drive, &f);
+            flush_tx(port);
         }
-        flush_tx(port);
+    }
+    if (tripped(port)) {
+        return false;
     }
     if (port->master && port->cycle_open &&
         (hdc_drive_cycle_complete(&port->drive) ||
          hdc_g4_cycles() - port->cycle_opened_at >= port->deadline_cycles)) {
-        completed = close_cycle(port);
+        close_cycle(port);
     }
     ticks = *port->joint_ticks;
     if (ticks != port->last_ticks) {
@@ -155,17 +312,27 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
         port->last_ticks = ticks;
         if (port->master) {
             if (port->cycle_open) {
-                completed = close_cycle(port); /* overran its period: close before the next */
+                close_cycle(port); /* overran its period: close before the next */
+            }
+            completed = feed(port); /* the cycle boundary: the period before, in order? */
+            if (tripped(port)) {
+                return false;
             }
             hdc_drive_open_cycle(&port->drive);
             port->cycle_opened_at = hdc_g4_cycles();
             port->cycle_open = true;
         } else {
-            if (!port->sync_seen) {
-                hdc_drive_sync_timeout(&port->drive);
-                completed = true;
+            /* 1.5 periods without a SYNC the drive took */
+            port->sync_timeouts = port->sync_timeouts == 0xFFFFFFFFUL ? port->sync_timeouts
+                                                                      : port->sync_timeouts + 1U;
+            hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TIMEOUT);
+            hdc_drive_sync_timeout(&port->drive);
+            flush_tx(port);
+            hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
+            completed = feed(port);
+            if (tripped(port)) {
+                return false;
             }
-            port->sync_seen = false;
         }
         flush_tx(port);
     }

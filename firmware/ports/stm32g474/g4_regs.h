@@ -299,6 +299,7 @@ HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CSR, 0x94);
 #define HDC_RCC_PLLCFGR_PLLR_POS 25U     /* 00: /2 */
 #define HDC_RCC_AHB2ENR_GPIOAEN (1UL << 0)
 #define HDC_RCC_APB1ENR1_TIM6EN (1UL << 4)
+#define HDC_RCC_APB1ENR1_WWDGEN (1UL << 11) /* RM0440 7.4.17: WWDG bus clock */
 #define HDC_RCC_APB1ENR1_FDCANEN (1UL << 25)
 #define HDC_RCC_APB1ENR1_PWREN (1UL << 28)
 #define HDC_RCC_CCIPR_FDCANSEL_POS 24U   /* 00 HSE, 01 PLL Q, 10 PCLK1 */
@@ -308,6 +309,7 @@ HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CSR, 0x94);
 #define HDC_RCC_CSR_LSIRDY (1UL << 1)
 #define HDC_RCC_CSR_RMVF (1UL << 23)
 #define HDC_RCC_CSR_IWDGRSTF (1UL << 29)
+#define HDC_RCC_CSR_WWDGRSTF (1UL << 30)
 
 /* ---------------------------------------------------------------------------------------
  * Power control, RM0440 6.4 (PWR registers). */
@@ -379,5 +381,40 @@ typedef struct {
 #define HDC_IWDG_KEY_START 0xCCCCUL
 #define HDC_IWDG_KEY_REFRESH 0xAAAAUL
 #define HDC_IWDG_KEY_UNLOCK 0x5555UL
+
+/* ---------------------------------------------------------------------------------------
+ * System window watchdog, RM0440 chapter 43 (section numbers as in RM0440 rev. 4), registers
+ * 43.5. Clocked from PCLK1: the 7-bit down-counter steps once every 4096 x 2^WDGTB PCLK1
+ * cycles (43.3.4). It free-runs even while the watchdog is off; WDGA, once set, is cleared
+ * only by a reset (43.3.2). With WDGA = 1 a reset follows when
+ *   - the counter steps from 0x40 to 0x3F (T6 clears: too late), or
+ *   - WWDG_CR is written while the counter is above W (CMP, figure "watchdog block
+ *     diagram": too early), or
+ *   - software writes T6 = 0 (43.3.3 note: a software reset).
+ * The early-wakeup interrupt (EWI, counter = 0x40) is not used by this port. */
+typedef struct {
+    volatile uint32_t CR;   /* 0x00 control: T[6:0] counter, WDGA (reset value 0x7F) */
+    volatile uint32_t CFR;  /* 0x04 configuration: W[6:0], EWI, WDGTB[2:0] (reset 0x7F) */
+    volatile uint32_t SR;   /* 0x08 status: EWIF (rc_w0) */
+} hdc_g4_wwdg_regs;
+
+HDC_G4_OFFSET_CHECK(hdc_g4_wwdg_regs, CR, 0x00);
+HDC_G4_OFFSET_CHECK(hdc_g4_wwdg_regs, CFR, 0x04);
+HDC_G4_OFFSET_CHECK(hdc_g4_wwdg_regs, SR, 0x08);
+
+/* WWDG_CR, RM0440 43.5.1 */
+#define HDC_WWDG_CR_T_MASK 0x7FUL      /* T[6:0]: the counter (read: its current value) */
+#define HDC_WWDG_CR_T6 (1UL << 6)      /* written 0 with WDGA = 1: immediate reset */
+#define HDC_WWDG_CR_WDGA (1UL << 7)    /* activation: set by software, cleared by reset only */
+#define HDC_WWDG_COUNTER_RESET 0x3FUL  /* reached from 0x40: the reset */
+/* WWDG_CFR, RM0440 43.5.2 */
+#define HDC_WWDG_CFR_W_MASK 0x7FUL     /* W[6:0]: refresh allowed once the counter is <= W */
+#define HDC_WWDG_CFR_EWI (1UL << 9)
+#define HDC_WWDG_CFR_WDGTB_POS 11U     /* WDGTB[2:0]: prescaler 2^WDGTB after the fixed 4096 */
+#define HDC_WWDG_CFR_WDGTB_MASK (0x7UL << 11)
+#define HDC_WWDG_PRESCALER_BASE 4096UL
+#define HDC_WWDG_WDGTB_MAX 7U
+/* WWDG_SR, RM0440 43.5.3 */
+#define HDC_WWDG_SR_EWIF (1UL << 0)
 
 #endif

@@ -3,7 +3,10 @@
  * Interrupts only move data: FDCAN1_IT0 empties RX FIFO 0 into the driver's ring, TIM6
  * counts joint-timer updates. The drive itself runs in the main loop (drive_port.c), which
  * busy-polls: a WFI would add up to a timer period of latency to a SYNC that lands between
- * the check and the sleep. The watchdog is fed only when a control cycle completed. */
+ * the check and the sleep. Two watchdogs: the IWDG (LSI, 128 ms) is fed only when a control
+ * cycle completed in order; the WWDG (PCLK1, a window around the joint period, wwdg.h) is
+ * refreshed by the port's sequence monitor at the end of each cycle whose checkpoints came in
+ * order, and tripped by it when they did not. */
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -67,6 +70,7 @@ int main(void)
     (void)hdc_g4_reset_by_watchdog();
     hdc_g4_cycle_counter_init();
     hdc_g4_can_board_init();
+    hdc_g4_wwdg_board_init();
 
     if (hdc_g4_flash_open(&flash, hdc_g4_flash_regs_block(), hdc_g4_store_region(),
                           HDC_G4_STORE_OFFSET, HDC_G4_STORE_SIZE, FLASH_BUSY_POLLS,
@@ -83,7 +87,7 @@ int main(void)
         stop();
     }
     if (hdc_g4_drive_port_init(&port, &g4_isr.can, &g4_isr.joint_ticks, store,
-                               HDC_G4_CYCLE_MASTER != 0) != HDC_OK) {
+                               hdc_g4_wwdg_block(), HDC_G4_CYCLE_MASTER != 0) != HDC_OK) {
         stop();
     }
     hdc_g4_irq_enable(HDC_G4_IRQ_FDCAN1_IT0, IRQ_PRIO_CAN);
@@ -92,6 +96,8 @@ int main(void)
         !hdc_g4_watchdog_start(WATCHDOG_MS)) {
         stop();
     }
+    /* last: a failed start above stays off the bus for a debugger instead of resetting */
+    hdc_g4_drive_port_start_watchdog(&port);
     for (;;) {
         if (hdc_g4_drive_port_poll(&port)) {
             hdc_g4_watchdog_feed();

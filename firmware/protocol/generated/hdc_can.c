@@ -132,7 +132,7 @@ static inline uint32_t unpack_right_shift_u32(
 
 static uint64_t cantools_unsigned_from_double(double value)
 {
-    if (value < 0) {
+    if (value < 0.0) {
         return 0;
     }
 
@@ -148,7 +148,7 @@ int hdc_can_emergency_stop_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 3);
+    (void)memset(&dst_p[0], 0, 3);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -177,7 +177,7 @@ int hdc_can_emergency_stop_init(struct hdc_can_emergency_stop_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_emergency_stop_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_emergency_stop_t));
 
     return 0;
 }
@@ -255,7 +255,7 @@ int hdc_can_drive_command_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 5);
+    (void)memset(&dst_p[0], 0, 5);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -288,7 +288,7 @@ int hdc_can_drive_command_init(struct hdc_can_drive_command_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_drive_command_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_drive_command_t));
 
     return 0;
 }
@@ -386,7 +386,7 @@ int hdc_can_sync_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 4);
+    (void)memset(&dst_p[0], 0, 4);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -417,7 +417,7 @@ int hdc_can_sync_init(struct hdc_can_sync_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_sync_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_sync_t));
 
     return 0;
 }
@@ -496,7 +496,7 @@ int hdc_can_joint1_meas_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -530,7 +530,7 @@ int hdc_can_joint1_meas_unpack(
     position |= unpack_left_shift_u32(src_p[3], 8u, 0xffu);
     position |= unpack_left_shift_u32(src_p[4], 16u, 0xffu);
 
-    if ((position & (1u << 23)) != 0u) {
+    if ((position & ((uint32_t)1u << 23)) != 0u) {
         position |= 0xff000000u;
     }
 
@@ -539,7 +539,7 @@ int hdc_can_joint1_meas_unpack(
     velocity |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
     velocity |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
 
-    if ((velocity & (1u << 23)) != 0u) {
+    if ((velocity & ((uint32_t)1u << 23)) != 0u) {
         velocity |= 0xff000000u;
     }
 
@@ -552,7 +552,7 @@ int hdc_can_joint1_meas_init(struct hdc_can_joint1_meas_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_joint1_meas_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_joint1_meas_t));
 
     return 0;
 }
@@ -651,7 +651,7 @@ int hdc_can_joint2_meas_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -685,7 +685,7 @@ int hdc_can_joint2_meas_unpack(
     position |= unpack_left_shift_u32(src_p[3], 8u, 0xffu);
     position |= unpack_left_shift_u32(src_p[4], 16u, 0xffu);
 
-    if ((position & (1u << 23)) != 0u) {
+    if ((position & ((uint32_t)1u << 23)) != 0u) {
         position |= 0xff000000u;
     }
 
@@ -694,7 +694,7 @@ int hdc_can_joint2_meas_unpack(
     velocity |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
     velocity |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
 
-    if ((velocity & (1u << 23)) != 0u) {
+    if ((velocity & ((uint32_t)1u << 23)) != 0u) {
         velocity |= 0xff000000u;
     }
 
@@ -707,7 +707,7 @@ int hdc_can_joint2_meas_init(struct hdc_can_joint2_meas_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_joint2_meas_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_joint2_meas_t));
 
     return 0;
 }
@@ -806,7 +806,7 @@ int hdc_can_torque_cmd_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -854,7 +854,7 @@ int hdc_can_torque_cmd_init(struct hdc_can_torque_cmd_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_torque_cmd_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_torque_cmd_t));
 
     return 0;
 }
@@ -997,7 +997,7 @@ int hdc_can_force_meas_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -1031,7 +1031,7 @@ int hdc_can_force_meas_unpack(
     fx |= unpack_left_shift_u32(src_p[3], 8u, 0xffu);
     fx |= unpack_left_shift_u32(src_p[4], 16u, 0xffu);
 
-    if ((fx & (1u << 23)) != 0u) {
+    if ((fx & ((uint32_t)1u << 23)) != 0u) {
         fx |= 0xff000000u;
     }
 
@@ -1040,7 +1040,7 @@ int hdc_can_force_meas_unpack(
     fy |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
     fy |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
 
-    if ((fy & (1u << 23)) != 0u) {
+    if ((fy & ((uint32_t)1u << 23)) != 0u) {
         fy |= 0xff000000u;
     }
 
@@ -1053,7 +1053,7 @@ int hdc_can_force_meas_init(struct hdc_can_force_meas_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_force_meas_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_force_meas_t));
 
     return 0;
 }
@@ -1152,7 +1152,7 @@ int hdc_can_task_setpoint_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -1163,6 +1163,8 @@ int hdc_can_task_setpoint_pack(
     v_d = (uint16_t)src_p->v_d;
     dst_p[4] |= pack_left_shift_u16(v_d, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u16(v_d, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->cycle, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->cycle, 8u, 0xffu);
 
     return (8);
 }
@@ -1188,6 +1190,8 @@ int hdc_can_task_setpoint_unpack(
     v_d = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
     v_d |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
     dst_p->v_d = (int16_t)v_d;
+    dst_p->cycle = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->cycle |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
 
     return (0);
 }
@@ -1196,7 +1200,7 @@ int hdc_can_task_setpoint_init(struct hdc_can_task_setpoint_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_task_setpoint_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_task_setpoint_t));
 
     return 0;
 }
@@ -1307,6 +1311,26 @@ bool hdc_can_task_setpoint_v_d_is_in_phys_range(float value)
     return ((value >= -3.2768f) && (value <= 3.2767f));
 }
 
+uint16_t hdc_can_task_setpoint_cycle_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float hdc_can_task_setpoint_cycle_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool hdc_can_task_setpoint_cycle_is_in_range(uint16_t value)
+{
+    return (value <= 59999u);
+}
+
+bool hdc_can_task_setpoint_cycle_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 59999.0f));
+}
+
 int hdc_can_drive_status_pack(
     uint8_t *dst_p,
     const struct hdc_can_drive_status_t *src_p,
@@ -1316,7 +1340,7 @@ int hdc_can_drive_status_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -1357,7 +1381,7 @@ int hdc_can_drive_status_init(struct hdc_can_drive_status_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_drive_status_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_drive_status_t));
 
     return 0;
 }
@@ -1523,7 +1547,7 @@ int hdc_can_param_response_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -1531,7 +1555,7 @@ int hdc_can_param_response_pack(
     dst_p[2] |= pack_left_shift_u16(src_p->request, 0u, 0xffu);
     dst_p[3] |= pack_right_shift_u16(src_p->request, 8u, 0x3fu);
     dst_p[3] |= pack_left_shift_u8(src_p->op, 6u, 0xc0u);
-    memcpy(&value, &src_p->value, sizeof(value));
+    (void)memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
     dst_p[6] |= pack_right_shift_u32(value, 16u, 0xffu);
@@ -1561,7 +1585,7 @@ int hdc_can_param_response_unpack(
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
     value |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
-    memcpy(&dst_p->value, &value, sizeof(dst_p->value));
+    (void)memcpy(&dst_p->value, &value, sizeof(dst_p->value));
 
     return (0);
 }
@@ -1570,7 +1594,7 @@ int hdc_can_param_response_init(struct hdc_can_param_response_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_param_response_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_param_response_t));
 
     return 0;
 }
@@ -1708,13 +1732,13 @@ int hdc_can_trace_data_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[2] |= pack_left_shift_u16(src_p->index, 0u, 0xffu);
     dst_p[3] |= pack_right_shift_u16(src_p->index, 8u, 0xffu);
-    memcpy(&value, &src_p->value, sizeof(value));
+    (void)memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
     dst_p[6] |= pack_right_shift_u32(value, 16u, 0xffu);
@@ -1742,7 +1766,7 @@ int hdc_can_trace_data_unpack(
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
     value |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
-    memcpy(&dst_p->value, &value, sizeof(dst_p->value));
+    (void)memcpy(&dst_p->value, &value, sizeof(dst_p->value));
 
     return (0);
 }
@@ -1751,7 +1775,7 @@ int hdc_can_trace_data_init(struct hdc_can_trace_data_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_trace_data_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_trace_data_t));
 
     return 0;
 }
@@ -1847,7 +1871,7 @@ int hdc_can_trace_status_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -1888,7 +1912,7 @@ int hdc_can_trace_status_init(struct hdc_can_trace_status_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_trace_status_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_trace_status_t));
 
     return 0;
 }
@@ -2046,7 +2070,7 @@ int hdc_can_param_request_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -2055,7 +2079,7 @@ int hdc_can_param_request_pack(
     dst_p[2] |= pack_right_shift_u8(src_p->param_id, 2u, 0x3fu);
     dst_p[2] |= pack_left_shift_u16(src_p->sequence, 6u, 0xc0u);
     dst_p[3] |= pack_right_shift_u16(src_p->sequence, 2u, 0xffu);
-    memcpy(&value, &src_p->value, sizeof(value));
+    (void)memcpy(&value, &src_p->value, sizeof(value));
     dst_p[4] |= pack_left_shift_u32(value, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(value, 8u, 0xffu);
     dst_p[6] |= pack_right_shift_u32(value, 16u, 0xffu);
@@ -2086,7 +2110,7 @@ int hdc_can_param_request_unpack(
     value |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     value |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
     value |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
-    memcpy(&dst_p->value, &value, sizeof(dst_p->value));
+    (void)memcpy(&dst_p->value, &value, sizeof(dst_p->value));
 
     return (0);
 }
@@ -2095,7 +2119,7 @@ int hdc_can_param_request_init(struct hdc_can_param_request_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_param_request_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_param_request_t));
 
     return 0;
 }
@@ -2233,7 +2257,7 @@ int hdc_can_trace_config_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -2274,7 +2298,7 @@ int hdc_can_trace_config_init(struct hdc_can_trace_config_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_trace_config_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_trace_config_t));
 
     return 0;
 }
@@ -2452,14 +2476,14 @@ int hdc_can_trace_trigger_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 8);
+    (void)memset(&dst_p[0], 0, 8);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
     dst_p[1] |= pack_left_shift_u8(src_p->mode, 4u, 0xf0u);
     dst_p[2] |= pack_left_shift_u8(src_p->source, 0u, 0xffu);
     dst_p[3] |= pack_left_shift_u8(src_p->pretrigger, 0u, 0xffu);
-    memcpy(&level, &src_p->level, sizeof(level));
+    (void)memcpy(&level, &src_p->level, sizeof(level));
     dst_p[4] |= pack_left_shift_u32(level, 0u, 0xffu);
     dst_p[5] |= pack_right_shift_u32(level, 8u, 0xffu);
     dst_p[6] |= pack_right_shift_u32(level, 16u, 0xffu);
@@ -2488,7 +2512,7 @@ int hdc_can_trace_trigger_unpack(
     level |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
     level |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
     level |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
-    memcpy(&dst_p->level, &level, sizeof(dst_p->level));
+    (void)memcpy(&dst_p->level, &level, sizeof(dst_p->level));
 
     return (0);
 }
@@ -2497,7 +2521,7 @@ int hdc_can_trace_trigger_init(struct hdc_can_trace_trigger_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_trace_trigger_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_trace_trigger_t));
 
     return 0;
 }
@@ -2633,7 +2657,7 @@ int hdc_can_trace_read_pack(
         return (-EINVAL);
     }
 
-    memset(&dst_p[0], 0, 7);
+    (void)memset(&dst_p[0], 0, 7);
 
     dst_p[0] |= pack_left_shift_u8(src_p->crc, 0u, 0xffu);
     dst_p[1] |= pack_left_shift_u8(src_p->counter, 0u, 0x0fu);
@@ -2672,7 +2696,7 @@ int hdc_can_trace_read_init(struct hdc_can_trace_read_t *msg_p)
 {
     if (msg_p == NULL) return -1;
 
-    memset(msg_p, 0, sizeof(struct hdc_can_trace_read_t));
+    (void)memset(msg_p, 0, sizeof(struct hdc_can_trace_read_t));
 
     return 0;
 }

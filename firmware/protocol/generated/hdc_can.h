@@ -229,6 +229,7 @@ extern "C" {
 #define HDC_CAN_TASK_SETPOINT_FORCE_AXES_NAME "force_axes"
 #define HDC_CAN_TASK_SETPOINT_F_D_NAME "f_d"
 #define HDC_CAN_TASK_SETPOINT_V_D_NAME "v_d"
+#define HDC_CAN_TASK_SETPOINT_CYCLE_NAME "cycle"
 #define HDC_CAN_DRIVE_STATUS_CRC_NAME "crc"
 #define HDC_CAN_DRIVE_STATUS_COUNTER_NAME "counter"
 #define HDC_CAN_DRIVE_STATUS_DRIVE_STATE_NAME "drive_state"
@@ -364,7 +365,7 @@ struct hdc_can_drive_command_t {
 /**
  * Signals in message SYNC.
  *
- * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
+ * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles. Freshness: its cycle, which must be ahead of the last SYNC's (the same or up to 4000 cycles behind is refused); the counter check (max delta counter 2) only tells a good CRC and feeds the state machine, so a burst of lost SYNCs costs no genuine one. E2E: state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -400,7 +401,7 @@ struct hdc_can_sync_t {
 /**
  * Signals in message JOINT1_MEAS.
  *
- * Joint 1 measurement, 1 kHz, sent before the SYNC that closes its cycle. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
+ * Joint 1 measurement, 1 kHz, sent before the SYNC that closes its cycle (after the SYNC that opens it when the drive is the cycle master). Freshness: cycle-bound (E2E_CycleBound): it counts only for its own cycle, frames up to 3 cycles ahead of the drive's count accepted (SYNCs lost), none late, and only if newer than the last accepted, so a late, replayed or reordered frame never acts (a replay from 16 cycles back fails the CRC, which holds the cycle's epoch). E2E: state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -415,7 +416,7 @@ struct hdc_can_joint1_meas_t {
     uint8_t crc;
 
     /**
-     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     * E2E profile 2 alive counter of a cycle-bound frame: the low 4 bits of its joint cycle n (the cycle of the SYNC that closes it, or that opened it when the drive is the cycle master); the CRC holds the rest (data ID XOR (n / 16) mod 250).
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -445,7 +446,7 @@ struct hdc_can_joint1_meas_t {
 /**
  * Signals in message JOINT2_MEAS.
  *
- * Joint 2 measurement, 1 kHz, sent before the SYNC that closes its cycle. E2E: max delta counter 2 (one lost frame in a row is tolerated and counted); state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
+ * Joint 2 measurement, 1 kHz, sent before the SYNC that closes its cycle (after the SYNC that opens it when the drive is the cycle master). Freshness: cycle-bound (E2E_CycleBound): it counts only for its own cycle, frames up to 3 cycles ahead of the drive's count accepted (SYNCs lost), none late, and only if newer than the last accepted, so a late, replayed or reordered frame never acts (a replay from 16 cycles back fails the CRC, which holds the cycle's epoch). E2E: state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -460,7 +461,7 @@ struct hdc_can_joint2_meas_t {
     uint8_t crc;
 
     /**
-     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     * E2E profile 2 alive counter of a cycle-bound frame: the low 4 bits of its joint cycle n (the cycle of the SYNC that closes it, or that opened it when the drive is the cycle master); the CRC holds the rest (data ID XOR (n / 16) mod 250).
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -553,7 +554,7 @@ struct hdc_can_torque_cmd_t {
 /**
  * Signals in message FORCE_MEAS.
  *
- * End-effector force measurement in the base frame, 100 Hz: in task cycles, before their SYNC. E2E: max delta counter 2; state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
+ * End-effector force measurement in the base frame, 100 Hz: in task cycles, before their SYNC. Freshness: cycle-bound (E2E_CycleBound): it counts only for its own cycle, frames up to 3 cycles ahead of the drive's count accepted (SYNCs lost), none late, and only if newer than the last accepted, so a late, replayed or reordered frame never acts (a replay from 16 cycles back fails the CRC, which holds the cycle's epoch). E2E: state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -568,7 +569,7 @@ struct hdc_can_force_meas_t {
     uint8_t crc;
 
     /**
-     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     * E2E profile 2 alive counter of a cycle-bound frame: the low 4 bits of its joint cycle n (the cycle of the SYNC that closes it, or that opened it when the drive is the cycle master); the CRC holds the rest (data ID XOR (n / 16) mod 250).
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -598,7 +599,7 @@ struct hdc_can_force_meas_t {
 /**
  * Signals in message TASK_SETPOINT.
  *
- * Hybrid task set-point, 100 Hz: desired force F_d on the force-controlled axis, desired speed v_d on the velocity-controlled axis (task frame: tangential, normal). E2E: max delta counter 2; state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
+ * Hybrid task set-point, 100 Hz: desired force F_d on the force-controlled axis, desired speed v_d on the velocity-controlled axis (task frame: tangential, normal). Freshness: cycle-bound with its cycle in the frame (signal cycle), because a host need not be real time: accepted up to 1000 cycles late or 3 ahead of the drive's count, and only if newer than the last accepted set-point, so a replayed or repeated one never acts. E2E: state machine over the last 5 frames: VALID on the first good frame (arming waits for only one task frame), INVALID at the 2nd corrupted frame within 5, VALID again after 4 good of 5 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
@@ -613,7 +614,7 @@ struct hdc_can_task_setpoint_t {
     uint8_t crc;
 
     /**
-     * E2E profile 2 alive counter, +1 (mod 16) per frame sent.
+     * E2E profile 2 alive counter of a cycle-bound frame: the low 4 bits of its joint cycle n (the cycle of the SYNC that closes it, or that opened it when the drive is the cycle master); the CRC holds the rest (data ID XOR (n / 16) mod 250).
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -647,6 +648,15 @@ struct hdc_can_task_setpoint_t {
      * Offset: 0
      */
     int16_t v_d;
+
+    /**
+     * The joint cycle n the set-point was sent in (the cycle after the last TORQUE_CMD or SYNC the host heard); set by the E2E sender like the counter (n mod 16) and the CRC (epoch (n / 16) mod 250).
+     *
+     * Range: 0..59999 (0..59999 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t cycle;
 };
 
 /**
@@ -2786,6 +2796,46 @@ bool hdc_can_task_setpoint_v_d_is_in_range(int16_t value);
  * @return true if in range, false otherwise.
  */
 bool hdc_can_task_setpoint_v_d_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t hdc_can_task_setpoint_cycle_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float hdc_can_task_setpoint_cycle_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_task_setpoint_cycle_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool hdc_can_task_setpoint_cycle_is_in_phys_range(float value);
 
 /**
  * Pack message DRIVE_STATUS.

@@ -6,92 +6,123 @@ typedef struct entry {
     hdc_e2e_p02_config_t config;
 } entry_t;
 
-/* Read-only configuration (flash on the target), sorted by frame ID. */
-static const entry_t ENTRIES[HDC_CAN_E2E_FRAME_COUNT] = {
-    /* EMERGENCY_STOP: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x001u, {{0x10u, 0x11u, 0x12u, 0x13u, 0x14u, 0x15u, 0x16u, 0x17u,
-               0x18u, 0x19u, 0x1Au, 0x1Bu, 0x1Cu, 0x1Du, 0x1Eu, 0x1Fu},
-              3u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* DRIVE_COMMAND: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x020u, {{0x20u, 0x21u, 0x22u, 0x23u, 0x24u, 0x25u, 0x26u, 0x27u,
-               0x28u, 0x29u, 0x2Au, 0x2Bu, 0x2Cu, 0x2Du, 0x2Eu, 0x2Fu},
-              5u, 15u, 16u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* SYNC: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x080u, {{0x30u, 0x31u, 0x32u, 0x33u, 0x34u, 0x35u, 0x36u, 0x37u,
-               0x38u, 0x39u, 0x3Au, 0x3Bu, 0x3Cu, 0x3Du, 0x3Eu, 0x3Fu},
-              4u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u}}},
-    /* JOINT1_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x101u, {{0x40u, 0x41u, 0x42u, 0x43u, 0x44u, 0x45u, 0x46u, 0x47u,
-               0x48u, 0x49u, 0x4Au, 0x4Bu, 0x4Cu, 0x4Du, 0x4Eu, 0x4Fu},
-              8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u}}},
-    /* JOINT2_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x102u, {{0x50u, 0x51u, 0x52u, 0x53u, 0x54u, 0x55u, 0x56u, 0x57u,
-               0x58u, 0x59u, 0x5Au, 0x5Bu, 0x5Cu, 0x5Du, 0x5Eu, 0x5Fu},
-              8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u}}},
-    /* TORQUE_CMD: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x180u, {{0x60u, 0x61u, 0x62u, 0x63u, 0x64u, 0x65u, 0x66u, 0x67u,
-               0x68u, 0x69u, 0x6Au, 0x6Bu, 0x6Cu, 0x6Du, 0x6Eu, 0x6Fu},
-              8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u}}},
-    /* FORCE_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x200u, {{0x70u, 0x71u, 0x72u, 0x73u, 0x74u, 0x75u, 0x76u, 0x77u,
-               0x78u, 0x79u, 0x7Au, 0x7Bu, 0x7Cu, 0x7Du, 0x7Eu, 0x7Fu},
-              8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u}}},
-    /* TASK_SETPOINT: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x210u, {{0x80u, 0x81u, 0x82u, 0x83u, 0x84u, 0x85u, 0x86u, 0x87u,
-               0x88u, 0x89u, 0x8Au, 0x8Bu, 0x8Cu, 0x8Du, 0x8Eu, 0x8Fu},
-              8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u}}},
-    /* DRIVE_STATUS: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x300u, {{0x90u, 0x91u, 0x92u, 0x93u, 0x94u, 0x95u, 0x96u, 0x97u,
-               0x98u, 0x99u, 0x9Au, 0x9Bu, 0x9Cu, 0x9Du, 0x9Eu, 0x9Fu},
-              8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u}}},
-    /* PARAM_RESPONSE: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x580u, {{0xA0u, 0xA1u, 0xA2u, 0xA3u, 0xA4u, 0xA5u, 0xA6u, 0xA7u,
-               0xA8u, 0xA9u, 0xAAu, 0xABu, 0xACu, 0xADu, 0xAEu, 0xAFu},
-              8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* TRACE_DATA: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x5C0u, {{0xC0u, 0xC1u, 0xC2u, 0xC3u, 0xC4u, 0xC5u, 0xC6u, 0xC7u,
-               0xC8u, 0xC9u, 0xCAu, 0xCBu, 0xCCu, 0xCDu, 0xCEu, 0xCFu},
-              8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* TRACE_STATUS: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x5C1u, {{0xD0u, 0xD1u, 0xD2u, 0xD3u, 0xD4u, 0xD5u, 0xD6u, 0xD7u,
-               0xD8u, 0xD9u, 0xDAu, 0xDBu, 0xDCu, 0xDDu, 0xDEu, 0xDFu},
-              8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* PARAM_REQUEST: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x600u, {{0xB0u, 0xB1u, 0xB2u, 0xB3u, 0xB4u, 0xB5u, 0xB6u, 0xB7u,
-               0xB8u, 0xB9u, 0xBAu, 0xBBu, 0xBCu, 0xBDu, 0xBEu, 0xBFu},
-              8u, 15u, 10u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* TRACE_CONFIG: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x640u, {{0xE0u, 0xE1u, 0xE2u, 0xE3u, 0xE4u, 0xE5u, 0xE6u, 0xE7u,
-               0xE8u, 0xE9u, 0xEAu, 0xEBu, 0xECu, 0xEDu, 0xEEu, 0xEFu},
-              8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* TRACE_TRIGGER: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x641u, {{0xF0u, 0xF1u, 0xF2u, 0xF3u, 0xF4u, 0xF5u, 0xF6u, 0xF7u,
-               0xF8u, 0xF9u, 0xFAu, 0xFBu, 0xFCu, 0xFDu, 0xFEu, 0xFFu},
-              8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}},
-    /* TRACE_READ: data IDs, length, max delta counter, sequence bits, max delta sequence,
-       state machine (window, min ok / max error init, valid, invalid) */
-    {0x642u, {{0x00u, 0x01u, 0x02u, 0x03u, 0x04u, 0x05u, 0x06u, 0x07u,
-               0x08u, 0x09u, 0x0Au, 0x0Bu, 0x0Cu, 0x0Du, 0x0Eu, 0x0Fu},
-              7u, 15u, 16u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u}}}
-};
-
 const hdc_e2e_p02_config_t *hdc_can_e2e_config(uint32_t frame_id)
 {
+    /* Read-only configuration (flash on the target), sorted by frame ID. */
+    static const entry_t ENTRIES[HDC_CAN_E2E_FRAME_COUNT] = {
+        /* EMERGENCY_STOP: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x001u, {{0x10u, 0x11u, 0x12u, 0x13u, 0x14u, 0x15u, 0x16u, 0x17u,
+                   0x18u, 0x19u, 0x1Au, 0x1Bu, 0x1Cu, 0x1Du, 0x1Eu, 0x1Fu},
+                  3u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* DRIVE_COMMAND: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x020u, {{0x20u, 0x21u, 0x22u, 0x23u, 0x24u, 0x25u, 0x26u, 0x27u,
+                   0x28u, 0x29u, 0x2Au, 0x2Bu, 0x2Cu, 0x2Du, 0x2Eu, 0x2Fu},
+                  5u, 15u, 16u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* SYNC: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x080u, {{0x30u, 0x31u, 0x32u, 0x33u, 0x34u, 0x35u, 0x36u, 0x37u,
+                   0x38u, 0x39u, 0x3Au, 0x3Bu, 0x3Cu, 0x3Du, 0x3Eu, 0x3Fu},
+                  4u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* JOINT1_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x101u, {{0x40u, 0x41u, 0x42u, 0x43u, 0x44u, 0x45u, 0x46u, 0x47u,
+                   0x48u, 0x49u, 0x4Au, 0x4Bu, 0x4Cu, 0x4Du, 0x4Eu, 0x4Fu},
+                  8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u},
+                  1u, 3u, 0u, 0u}},
+        /* JOINT2_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x102u, {{0x50u, 0x51u, 0x52u, 0x53u, 0x54u, 0x55u, 0x56u, 0x57u,
+                   0x58u, 0x59u, 0x5Au, 0x5Bu, 0x5Cu, 0x5Du, 0x5Eu, 0x5Fu},
+                  8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u},
+                  1u, 3u, 0u, 0u}},
+        /* TORQUE_CMD: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x180u, {{0x60u, 0x61u, 0x62u, 0x63u, 0x64u, 0x65u, 0x66u, 0x67u,
+                   0x68u, 0x69u, 0x6Au, 0x6Bu, 0x6Cu, 0x6Du, 0x6Eu, 0x6Fu},
+                  8u, 2u, 0u, 0u, {10u, 2u, 0u, 1u, 3u, 8u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* FORCE_MEAS: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x200u, {{0x70u, 0x71u, 0x72u, 0x73u, 0x74u, 0x75u, 0x76u, 0x77u,
+                   0x78u, 0x79u, 0x7Au, 0x7Bu, 0x7Cu, 0x7Du, 0x7Eu, 0x7Fu},
+                  8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u},
+                  1u, 3u, 0u, 0u}},
+        /* TASK_SETPOINT: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x210u, {{0x80u, 0x81u, 0x82u, 0x83u, 0x84u, 0x85u, 0x86u, 0x87u,
+                   0x88u, 0x89u, 0x8Au, 0x8Bu, 0x8Cu, 0x8Du, 0x8Eu, 0x8Fu},
+                  8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u},
+                  1u, 3u, 1000u, 6u}},
+        /* DRIVE_STATUS: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x300u, {{0x90u, 0x91u, 0x92u, 0x93u, 0x94u, 0x95u, 0x96u, 0x97u,
+                   0x98u, 0x99u, 0x9Au, 0x9Bu, 0x9Cu, 0x9Du, 0x9Eu, 0x9Fu},
+                  8u, 2u, 0u, 0u, {5u, 1u, 0u, 1u, 1u, 4u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* PARAM_RESPONSE: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x580u, {{0xA0u, 0xA1u, 0xA2u, 0xA3u, 0xA4u, 0xA5u, 0xA6u, 0xA7u,
+                   0xA8u, 0xA9u, 0xAAu, 0xABu, 0xACu, 0xADu, 0xAEu, 0xAFu},
+                  8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* TRACE_DATA: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x5C0u, {{0xC0u, 0xC1u, 0xC2u, 0xC3u, 0xC4u, 0xC5u, 0xC6u, 0xC7u,
+                   0xC8u, 0xC9u, 0xCAu, 0xCBu, 0xCCu, 0xCDu, 0xCEu, 0xCFu},
+                  8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* TRACE_STATUS: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x5C1u, {{0xD0u, 0xD1u, 0xD2u, 0xD3u, 0xD4u, 0xD5u, 0xD6u, 0xD7u,
+                   0xD8u, 0xD9u, 0xDAu, 0xDBu, 0xDCu, 0xDDu, 0xDEu, 0xDFu},
+                  8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* PARAM_REQUEST: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x600u, {{0xB0u, 0xB1u, 0xB2u, 0xB3u, 0xB4u, 0xB5u, 0xB6u, 0xB7u,
+                   0xB8u, 0xB9u, 0xBAu, 0xBBu, 0xBCu, 0xBDu, 0xBEu, 0xBFu},
+                  8u, 15u, 10u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* TRACE_CONFIG: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x640u, {{0xE0u, 0xE1u, 0xE2u, 0xE3u, 0xE4u, 0xE5u, 0xE6u, 0xE7u,
+                   0xE8u, 0xE9u, 0xEAu, 0xEBu, 0xECu, 0xEDu, 0xEEu, 0xEFu},
+                  8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* TRACE_TRIGGER: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x641u, {{0xF0u, 0xF1u, 0xF2u, 0xF3u, 0xF4u, 0xF5u, 0xF6u, 0xF7u,
+                   0xF8u, 0xF9u, 0xFAu, 0xFBu, 0xFCu, 0xFDu, 0xFEu, 0xFFu},
+                  8u, 15u, 0u, 0u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}},
+        /* TRACE_READ: data IDs, length, max delta counter, sequence bits, max delta sequence,
+           state machine (window, min ok / max error init, valid, invalid),
+           cycle-bound, cycles ahead, cycles late, cycle stamp byte */
+        {0x642u, {{0x00u, 0x01u, 0x02u, 0x03u, 0x04u, 0x05u, 0x06u, 0x07u,
+                   0x08u, 0x09u, 0x0Au, 0x0Bu, 0x0Cu, 0x0Du, 0x0Eu, 0x0Fu},
+                  7u, 15u, 16u, 16u, {0u, 0u, 0u, 0u, 0u, 0u, 0u},
+                  0u, 0u, 0u, 0u}}
+    };
     size_t i;
     for (i = 0u; i < (size_t)HDC_CAN_E2E_FRAME_COUNT; ++i) {
         if (ENTRIES[i].frame_id == frame_id) {

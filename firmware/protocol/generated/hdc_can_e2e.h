@@ -8,7 +8,7 @@
 #include "e2e_p02.h"
 
 /* The frame IDs again, as an enum so that cffi sees them (it sees no macros). */
-typedef enum hdc_can_frame_id {
+typedef enum {
     HDC_CAN_ID_EMERGENCY_STOP = 0x001,
     HDC_CAN_ID_DRIVE_COMMAND = 0x020,
     HDC_CAN_ID_SYNC = 0x080,

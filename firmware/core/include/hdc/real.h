@@ -29,7 +29,7 @@ static inline real_t hdc_sqrt(real_t v) { return sqrtf(v); }
 #endif
 
 /* True unless v is NaN or infinite; without libm, and exact under IEEE 754 (no -ffast-math). */
-static inline int hdc_is_finite(real_t v) { return (v == v) && (v - v == HDC_R(0.0)); }
+static inline int hdc_is_finite(real_t v) { return (v == v) && ((v - v) == HDC_R(0.0)); }
 
 /* True unless one of the count values is NaN or infinite. */
 static inline int hdc_all_finite(const real_t *v, unsigned count)
@@ -43,11 +43,11 @@ static inline int hdc_all_finite(const real_t *v, unsigned count)
     return 1;
 }
 
-static inline real_t hdc_abs(real_t v) { return v < HDC_R(0.0) ? -v : v; }
+static inline real_t hdc_abs(real_t v) { return (v < HDC_R(0.0)) ? -v : v; }
 
 static inline real_t hdc_clamp(real_t v, real_t lo, real_t hi)
 {
-    return v < lo ? lo : (v > hi ? hi : v);
+    return (v < lo) ? lo : ((v > hi) ? hi : v);
 }
 #endif
 

@@ -1,0 +1,104 @@
+"""Bugs planted in copies of the firmware to show that each harness check catches its kind of
+defect (issue 14: "the campaign cannot pass vacuously"). Each is a realistic slip in one or
+two lines, applied as text replacements that must each match exactly once, so a refactor of
+the firmware that moves the code fails the tooling test instead of silently planting
+nothing. Each is looked for twice: from the committed seeds (SEED_RUNS) and from nothing."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Patch:
+    path: str      # repository-relative source file
+    old: str       # text that must occur exactly once
+    new: str
+
+
+@dataclass(frozen=True)
+class PlantedBug:
+    name: str
+    harness: str
+    patches: tuple[Patch, ...]
+    caught_by: tuple[str, ...]  # the violation messages that name this defect
+    # libFuzzer -runs (-seed=1) within which it is found from an empty corpus: the search
+    # reaches it, not only a seed (about 4x what it took when written: torque_clamp 44,784,
+    # replayed_command 7,702, estop_needs_crc 16, disarm_lifts_estop 51, unvalidated_write 31,
+    # store_ignores_crc 12,267, unpack_sign 2,517)
+    runs_from_nothing: int
+
+
+# runs from the committed seeds: every bug here is found while they are replayed
+SEED_RUNS = 20_000
+
+BUGS = (
+    # the drive clamps at the wire's 655 N m instead of tau_max, and so does the sliding law
+    PlantedBug(
+        "torque_clamp", "drive_rx",
+        (Patch("firmware/drive/drive.c",
+               "torque_raw(tau[0], drive->cfg.sliding.tau_max[0])",
+               "torque_raw(tau[0], TORQUE_WIRE_LIMIT)"),
+         Patch("firmware/drive/drive.c",
+               "torque_raw(tau[1], drive->cfg.sliding.tau_max[1])",
+               "torque_raw(tau[1], TORQUE_WIRE_LIMIT)"),
+         Patch("firmware/core/src/sliding_mode.c",
+               "if (u > p->tau_max[i]) {\n            u = p->tau_max[i];",
+               "if (u > HDC_R(655.0)) {\n            u = HDC_R(655.0);"),
+         Patch("firmware/core/src/sliding_mode.c",
+               "} else if (u < -p->tau_max[i]) {\n            u = -p->tau_max[i];",
+               "} else if (u < -HDC_R(655.0)) {\n            u = -HDC_R(655.0);")),
+        ("TORQUE_CMD torque beyond tau_max",), 200_000),
+    # a stale DRIVE_COMMAND (a replay) acts like a new one
+    PlantedBug(
+        "replayed_command", "drive_rx",
+        (Patch("firmware/drive/drive.c",
+               "st = check_request(drive, HDC_RX_DRIVE_COMMAND, frame, msg.sequence);\n"
+               "    if (!hdc_e2e_status_usable(st)) {",
+               "st = check_request(drive, HDC_RX_DRIVE_COMMAND, frame, msg.sequence);\n"
+               "    if (!hdc_e2e_status_usable(st) && !refused_as_stale(st)) {"),),
+        ("ARMED without an accepted ARM from IDLE",
+         "RUNNING without ARM and START accepted after the last DISARM",
+         "CLEAR_FAULT did not clear", "the drive left ESTOP without CLEAR_FAULT"), 40_000),
+    # EMERGENCY_STOP only with a good CRC (it must stop whatever its E2E status)
+    PlantedBug(
+        "estop_needs_crc", "drive_rx",
+        (Patch("firmware/drive/drive.c",
+               "(void)accept(drive, HDC_RX_EMERGENCY_STOP, frame);",
+               "if (!accept(drive, HDC_RX_EMERGENCY_STOP, frame)) {\n            break;\n        }"),),
+        ("EMERGENCY_STOP did not stop the drive",), 2_000),
+    # DISARM also leaves ESTOP: the stop is lifted without CLEAR_FAULT
+    PlantedBug(
+        "disarm_lifts_estop", "drive_rx",
+        (Patch("firmware/drive/drive.c",
+               "static void disarm(hdc_drive *drive)\n{\n"
+               "    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {",
+               "static void disarm(hdc_drive *drive)\n{\n"
+               "    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING\n"
+               "        || drive->state == HDC_DRIVE_ESTOP) {"),),
+        ("the drive left ESTOP without CLEAR_FAULT",
+         "non-zero torque after EMERGENCY_STOP, before CLEAR_FAULT"), 2_000),
+    # a parameter write is committed without validating the whole set
+    PlantedBug(
+        "unvalidated_write", "param_service",
+        (Patch("firmware/drive/param_service.c",
+               "st = hdc_params_validate(next, next_limits);",
+               "st = HDC_OK;\n    (void)next_limits;"),),
+        ("the running parameter set does not validate",
+         "a deserialised set does not validate",
+         "the drive took a configuration that does not validate"), 2_000),
+    # the store takes a copy without checking its CRC
+    PlantedBug(
+        "store_ignores_crc", "param_store",
+        (Patch("firmware/store/param_store.c",
+               "ci->valid = (~crc == ci->crc);",
+               "ci->valid = true;\n    (void)crc;"),),
+        ("the store's load disagrees with what the medium holds",
+         "the store loaded a payload that was never saved"), 60_000),
+    # FORCE_MEAS.fx is not sign-extended
+    PlantedBug(
+        "unpack_sign", "unpack",
+        (Patch("firmware/protocol/generated/hdc_can.c",
+               "dst_p->fx = (int32_t)fx;",
+               "dst_p->fx = (int32_t)(fx & 0x00ffffffu);"),),
+        ("force_meas: an unpacked signal is outside its bit width",), 20_000),
+)
