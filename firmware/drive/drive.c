@@ -11,10 +11,10 @@
 typedef char hdc_drive_cycle_count_check[((uint32_t)HDC_SYNC_CYCLE_MODULUS
                                           == (uint32_t)HDC_E2E_P02_CYCLE_MODULUS) ? 1 : -1];
 
-/* A SYNC up to this many cycles behind the last is a replay or a late copy, not a jump ahead:
- * the horizon of the cycle-bound frames' CRC fold (16 x 250 cycles, 4 s), within which the
- * protocol tells a cycle from an older one. */
-#define SYNC_BEHIND_WINDOW (16UL * (uint32_t)HDC_E2E_P02_CYCLE_EPOCHS)
+/* A SYNC up to half the count behind the last (30 s) is a replay or a late copy, not a jump
+ * ahead: a cycle master that really jumps that far has been silent long enough for the port's
+ * sync_timeout_cycles to declare it lost, and then its next SYNC starts the count anew. */
+#define SYNC_BEHIND_WINDOW ((uint32_t)HDC_SYNC_CYCLE_MODULUS / 2U)
 #define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 #define PARAM_NO_STORE (-1.0f) /* PARAM_RESPONSE.value of a SAVE without a store */
 
@@ -300,23 +300,32 @@ static uint16_t stream_fault(hdc_drive_rx_stream stream)
  * result also feeds its state machine (DBC E2E_WindowSize ...): a stream that turns INVALID
  * (too many corrupted frames in the window, even if never enough in a row to go stale) is
  * a lost stream for an armed or running drive. */
-static hdc_e2e_status_t check_stream(hdc_drive *drive, hdc_drive_rx_stream stream,
-                                     const hdc_can_frame *frame)
+/* One check result into a cyclic stream's E2E state machine (DBC E2E_WindowSize ...): a stream
+ * that turns INVALID (too many corrupted frames in the window, even if never enough in a row to
+ * go stale) is a lost stream for an armed or running drive. A stale frame (REPEATED,
+ * WRONG_SEQUENCE: a duplicate, a replay, a late copy) does not enter the window -- unlike
+ * AUTOSAR's E2E_SMCheck, where it counts as neither and pushes an older result out: a stale
+ * frame has no effect at all, so duplicates cannot flush corrupted frames out of the window. */
+static void feed_sm(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_e2e_p02_config_t *e2e,
+                    hdc_e2e_status_t st)
+{
+    const bool stale = (st == HDC_E2E_REPEATED) || (st == HDC_E2E_WRONG_SEQUENCE);
+    const bool armed = (drive->state == HDC_DRIVE_ARMED) || (drive->state == HDC_DRIVE_RUNNING);
+    if ((e2e != 0) && (e2e->sm.window_size != 0U) && !stale
+        && (hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID)
+        && armed) {
+        enter_fault(drive, stream_fault(stream));
+    }
+}
+
+/* E2E check of one stream; a frame that fails is counted and not used. */
+static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
 {
     const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(frame->id);
     const hdc_e2e_status_t st = hdc_e2e_p02_check(e2e, &drive->rx[stream], frame->data,
                                                   frame->dlc);
-    if (e2e != 0 && e2e->sm.window_size != 0U
-        && hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID
-        && (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING)) {
-        enter_fault(drive, stream_fault(stream));
-    }
-    return st;
-}
-
-static bool accept(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_can_frame *frame)
-{
-    if (!hdc_e2e_status_usable(check_stream(drive, stream, frame))) {
+    feed_sm(drive, stream, e2e, st);
+    if (!hdc_e2e_status_usable(st)) {
         drive->e2e_errors = sat_inc32(drive->e2e_errors);
         return false;
     }
@@ -338,11 +347,7 @@ static bool accept_cycle(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc
     }
     st = hdc_e2e_p02_check_cycle(e2e, &drive->rx[stream], frame->data, frame->dlc,
                                  drive->rx_cycle);
-    if (e2e != 0 && e2e->sm.window_size != 0U
-        && hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID
-        && (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING)) {
-        enter_fault(drive, stream_fault(stream));
-    }
+    feed_sm(drive, stream, e2e, st);
     if (!hdc_e2e_status_usable(st)) {
         drive->e2e_errors = sat_inc32(drive->e2e_errors);
         return false;
@@ -355,8 +360,8 @@ static bool accept_cycle(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc
  * and both are of this cycle (a frame accepted ahead, for a later one, is not). */
 static bool joints_of_cycle(const hdc_drive *drive)
 {
-    return drive->joint_fresh == ALL_JOINTS && drive->meas_cycle[0] == drive->cycle
-           && drive->meas_cycle[1] == drive->cycle;
+    return (drive->joint_fresh == ALL_JOINTS) && (drive->meas_cycle[0] == drive->cycle)
+           && (drive->meas_cycle[1] == drive->cycle);
 }
 
 /* A force frame heard since the last cycle closed is fresh for this one (drive->cycle) only if
@@ -364,7 +369,7 @@ static bool joints_of_cycle(const hdc_drive *drive)
  * later cycle is not used. `gap`: joint periods since the last closed cycle (1: none lost). */
 static void age_force(hdc_drive *drive, uint32_t gap)
 {
-    if (drive->force_fresh && drive->force_cycle != drive->cycle) {
+    if (drive->force_fresh && (drive->force_cycle != drive->cycle)) {
         const uint32_t behind = ((uint32_t)drive->cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
                                  - (uint32_t)drive->force_cycle)
                                 % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
@@ -656,36 +661,42 @@ static bool sync_behind(const hdc_drive *drive, uint16_t cycle)
     if (!drive->cycle_known) {
         return false;
     }
-    return gap == 0U || (gap >= (uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW
-                         && drive->sync_missing_run < drive->limits.sync_timeout_cycles);
+    return (gap == 0U) || ((gap >= ((uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW))
+                           && (drive->sync_missing_run < drive->limits.sync_timeout_cycles));
 }
 
 static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_sync_t msg;
     uint32_t gap = 1U;
+    const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(frame->id);
     const uint8_t anchor = drive->rx[HDC_RX_SYNC].last_counter;
-    const hdc_e2e_status_t st = check_stream(drive, HDC_RX_SYNC, frame);
-    const bool unpacked = hdc_can_sync_unpack(&msg, frame->data, frame->dlc) == 0
-                          && msg.cycle < (uint16_t)HDC_SYNC_CYCLE_MODULUS;
+    const hdc_e2e_status_t st = hdc_e2e_p02_check(e2e, &drive->rx[HDC_RX_SYNC], frame->data,
+                                                  frame->dlc);
+    const bool unpacked = (hdc_can_sync_unpack(&msg, frame->data, frame->dlc) == 0)
+                          && (msg.cycle < (uint16_t)HDC_SYNC_CYCLE_MODULUS);
     const bool behind = unpacked && sync_behind(drive, msg.cycle);
     /* SYNC carries its cycle: that is its freshness. The counter check only says whether the
      * CRC holds; a good CRC whose counter is off (REPEATED, WRONG_SEQUENCE: an old SYNC, or
      * SYNCs lost in a row) is judged by the cycle, so a burst of lost SYNCs costs no genuine
-     * one, and a refused SYNC moves nothing */
-    if (!hdc_e2e_status_usable(st) && st != HDC_E2E_REPEATED && st != HDC_E2E_WRONG_SEQUENCE) {
+     * one, and a refused SYNC moves nothing: not the counter's reference, not the state
+     * machine's window */
+    if (!hdc_e2e_status_usable(st) && (st != HDC_E2E_REPEATED)
+        && (st != HDC_E2E_WRONG_SEQUENCE)) {
+        feed_sm(drive, HDC_RX_SYNC, e2e, st);
         drive->e2e_errors = sat_inc32(drive->e2e_errors); /* a bad CRC, length or argument */
         return;
     }
     if (!unpacked || behind) {
         if (behind) {
-            /* a stale SYNC does not move the counter's reference either (the check re-anchors
-             * on a counter far off, or takes one 15 or 16 frames old as new) */
+            /* the check re-anchors on a counter far off, or takes one 15 or 16 frames old as
+             * new: the reference goes back to the last SYNC taken */
             drive->rx[HDC_RX_SYNC].last_counter = anchor;
         }
         reject_value(drive); /* no new period, no joint tick */
         return;
     }
+    feed_sm(drive, HDC_RX_SYNC, e2e, HDC_E2E_OK); /* a good SYNC, whatever its counter said */
     if (drive->cycle_known) {
         gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS - (uint32_t)drive->cycle)
               % (uint32_t)HDC_SYNC_CYCLE_MODULUS;

@@ -12,8 +12,8 @@
  * Those four streams are cycle-bound (hdc_e2e_p02_check_cycle): each frame carries its cycle
  * (counter, CRC epoch), a joint or force frame counts only for the cycle it is of, and none
  * older than the last accepted of its stream is used. A SYNC whose cycle is not ahead of the
- * last (the same, or up to 4000 cycles behind) is refused, unless the cycle master was lost
- * (sync_timeout_cycles without SYNC).
+ * last (the same, or up to 30000 cycles behind) is refused, unless the cycle master was lost
+ * (sync_timeout_cycles without SYNC); a stale frame moves no state machine window either.
  *
  * States (DBC drive_state): BOOT (hdc_drive_init; only EMERGENCY_STOP is heard) -> (boot:
  * parameters loaded from the store, or defaults) IDLE, or FAULT STORE when the saved set did

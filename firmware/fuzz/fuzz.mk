@@ -4,7 +4,8 @@
 #                               split evenly), print executions per harness and in total; new
 #                               corpus entries go to build/fuzz/corpus/<harness>/, findings
 #                               (crash inputs) to build/fuzz/findings/<harness>/, and any
-#                               finding fails the target
+#                               finding fails the target; then the line coverage (as
+#                               fuzz-coverage)
 #   make fuzz-ci                the same, each harness FUZZ_CI_SECONDS (20) s: for .ci/run
 #   make fuzz-merge             new corpus entries that add coverage into the committed seeds
 #                               (firmware/fuzz/corpus/<harness>/): the only target that
@@ -78,8 +79,11 @@ fuzz-build: $(FUZZ_BINS)
 fuzz-lib-srcs:
 	@echo $(FUZZ_LIB_SRCS)
 
-fuzz: $(FUZZ_BINS)
+FUZZ_REPORT      := firmware/drive/drive.c firmware/drive/param_service.c firmware/store/param_store.c
+
+fuzz: $(FUZZ_BINS) $(FUZZ_COV_BINS)
 	$(FUZZ_RUN) run --total-seconds $(FUZZ_SECONDS) $(FUZZ_HARNESSES)
+	$(FUZZ_RUN) coverage $(FUZZ_HARNESSES) --report $(FUZZ_REPORT)
 
 fuzz-ci: $(FUZZ_BINS)
 	$(FUZZ_RUN) run --seconds-each $(FUZZ_CI_SECONDS) $(FUZZ_HARNESSES)
@@ -88,5 +92,4 @@ fuzz-merge: $(FUZZ_BINS)
 	$(FUZZ_RUN) merge $(FUZZ_HARNESSES)
 
 fuzz-coverage: $(FUZZ_COV_BINS)
-	$(FUZZ_RUN) coverage $(FUZZ_HARNESSES) \
-	    --report firmware/drive/drive.c firmware/drive/param_service.c firmware/store/param_store.c
+	$(FUZZ_RUN) coverage $(FUZZ_HARNESSES) --report $(FUZZ_REPORT)

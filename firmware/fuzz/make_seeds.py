@@ -111,8 +111,10 @@ def protected(id_index: int, data: bytes, arg: int = 0, dlc_sel: int = 0) -> byt
     return bytes([1 | arg << 4, dlc_sel, id_index]) + data.ljust(8, b"\0")
 
 
-def raw(id_sel: int, dlc: int, data: bytes) -> bytes:
-    return bytes([0, id_sel, dlc]) + data.ljust(8, b"\0")
+def raw(id_sel: int, dlc: int, data: bytes, raw_id: bytes = b"") -> bytes:
+    """id_sel < 0xF0: the DBC's ID at that index; 0xF0..0xFE: an 11-bit raw_id (u16);
+    0xFF: any 32-bit raw_id."""
+    return bytes([0, id_sel]) + raw_id + bytes([dlc]) + data.ljust(8, b"\0")
 
 
 def trace_config(channels: int, signals: tuple[int, int, int, int], decimation: int) -> bytes:
@@ -218,7 +220,8 @@ def drive_seeds() -> dict[str, bytes]:
         + protected(ID_COMMAND, b"", dlc_sel=0x13) + cycles(3)
     s["idle_raw_frames"] = bytes([IDLE]) + b"".join(raw(i, 8, bytes(range(i, i + 8)))
                                                    for i in range(16)) \
-        + raw(0xF5, 8, u16(0x7FF)) + raw(0xFF, 12, u32(0x18FF0001))
+        + raw(0xF5, 8, b"", u16(0x7FF)) + raw(0xFF, 8, b"", u32(0x18FF0001)) \
+        + raw(ID_SYNC, 12, bytes(8)) + raw(ID_TRACE_READ, 3, bytes(3))
     s["boot_estop_boot"] = bytes([BOOT]) + cycles(1) + protected(ID_ESTOP, b"") + boot() \
         + command(CLEAR) + cycles(2)
     s["running_shutdown"] = bytes([RUNNING]) + cycles(2) + SHUTDOWN
@@ -228,6 +231,30 @@ def drive_seeds() -> dict[str, bytes]:
         + command(START) + cycles(12)
     s["no_store_save"] = bytes([NO_STORE]) + param(SAVE, "ts") + param(READ, "store_state")
     s["running_far_command"] = bytes([RUNNING]) + command(DISARM, 2, u16(40)) + command(ARM, 3, b"\x07")
+    s["idle_not_a_command"] = bytes([IDLE]) + command(ARM, 3, b"\x07") + boot()
+    s["running_corrupt_joint_stream"] = bytes([RUNNING]) + b"".join(
+        raw(ID_JOINT1, 8, bytes([k] * 8)) + cycles(1) for k in range(5))
+    s["running_corrupt_sync_stream"] = bytes([RUNNING]) + b"".join(
+        raw(ID_SYNC, 4, bytes([k, 1, 2, 3])) + raw(ID_FORCE, 8, bytes([k] * 8))
+        + raw(ID_SETPOINT, 8, bytes([k] * 8)) + cycles(1) for k in range(6))
+    s["running_rounded_tau_max"] = bytes([RUNNING]) + param(WRITE, "tau_max1", value_raw(3.01)) \
+        + param(WRITE, "tau_max2", value_raw(3.01)) \
+        + plant_joints(1_000_000, -8_000_000, -1_000_000, 8_000_000) + cycles(4) \
+        + plant_joints(1_000_000, 8_000_000, -1_000_000, -8_000_000) + cycles(4)
+    s["running_force_before_lost_syncs"] = bytes([RUNNING]) + cycles(3, 0x24, 2) + cycles(2, 0x20, 6)
+    s["start_expires"] = bytes([IDLE]) + param(WRITE, "start_timeout", value_raw(5.0)) + cycles(3) \
+        + command(ARM) + command(START) + cycles(8, 0x10)
+    s["start_expires_waiting"] = bytes([START_PENDING]) + param(WRITE, "start_timeout", value_raw(3.0)) \
+        + cycles(2, 0x20, 4) + cycles(6)
+    s["new_cycle_master"] = bytes([RUNNING]) + timeouts(2) \
+        + cycles(1) + timeouts(6) + cycles(1, 0x40) + cycles(2)
+    s["wrong_force_axes"] = bytes([RUNNING]) + protected(ID_SETPOINT, b"\0\x10") + cycles(2)
+    s["trace_refusals"] = bytes([IDLE]) + trace_config(1, (40, 0, 0, 0), 1) \
+        + trace_trigger(1, 40, 10, 1.0) + trace_trigger(1, 2, 150, 1.0) \
+        + trace_config(0, (0, 0, 0, 0), 1) + trace_trigger(1, 2, 10, 1.0) \
+        + protected(ID_TRACE_READ, b"\0\0\x09") + trace_op(3) + replay(0)
+    s["master_missing_joint"] = bytes([MASTER]) + cycles(2, 0x01) + cycles(2)
+    s["boot_timeouts"] = bytes([BOOT]) + timeouts(3) + raw(ID_COMMAND, 5, bytes(5))
     return s
 
 
@@ -277,6 +304,10 @@ def param_seeds() -> dict[str, bytes]:
     s["armed_locked"] = bytes([ARMED]) + write_read("joint_ratio", value_raw(20.0)) \
         + request(SAVE, "ts") + p_command(START) + p_cycles(12) + p_command(DISARM) \
         + request(SAVE, "ts")
+    for k in range(5):  # each supervision limit out of its range, the others in
+        limits = [3, 20, 50, 5, 1000]
+        limits[k] = 0
+        s[f"port_limit_{k}"] = bytes([IDLE, 12 | 8 << 4]) + b"".join(u16(v) for v in limits)
     s["port_configurations"] = bytes([IDLE, 12 | 8 << 4]) + b"".join(u16(v) for v in (3, 20, 50, 5, 1000)) \
         + bytes([12 | 11 << 4]) + b"".join(u16(v) for v in (3, 20, 50, 5, 1000)) + bytes([1]) \
         + f32(700.0) + u16(7) + bytes([12 | 8 << 4]) + u16(0) + u16(20) + u16(50) + u16(5) + u16(1000)
@@ -336,7 +367,7 @@ def store_seeds() -> dict[str, bytes]:
         + bytes([8, 8]) + bytes([9]) + u16(100) + bytes([3, 8]) + bytes([9]) + u16(4096) \
         + bytes([2, 128])
     s["g1_random_image"] = image(1, 0x00, bytes(range(256)) * 2, b"HDCP" + bytes(60)) + bytes([6])
-    s["g2_too_large"] = image(2, 0xFF) + s_save(2000, 1) + s_save(480, 2)
+    s["g2_too_large"] = image(2, 0xFF) + s_save(2000, 1) + s_save(480, 2) + bytes([6])
     return s
 
 

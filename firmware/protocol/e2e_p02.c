@@ -19,20 +19,20 @@ static uint32_t saturating_add(uint32_t a, uint32_t b)
 static bool cycle_config_valid(const hdc_e2e_p02_config_t *config)
 {
     if (config->cycle_bound == 0u) {
-        return config->cycle_ahead == 0u && config->cycle_late == 0u &&
-               config->cycle_stamp_byte == 0u;
+        return (config->cycle_ahead == 0u) && (config->cycle_late == 0u) &&
+               (config->cycle_stamp_byte == 0u);
     }
-    if (config->cycle_bound != 1u || config->sequence_bits != 0u ||
-        config->cycle_ahead > (uint8_t)HDC_E2E_P02_MAX_CYCLE_AHEAD) {
+    if ((config->cycle_bound != 1u) || (config->sequence_bits != 0u) ||
+        (config->cycle_ahead > (uint8_t)HDC_E2E_P02_MAX_CYCLE_AHEAD)) {
         return false;
     }
     if (config->cycle_stamp_byte == 0u) {
-        return (uint32_t)config->cycle_late + config->cycle_ahead <
+        return ((uint32_t)config->cycle_late + (uint32_t)config->cycle_ahead) <
                (uint32_t)HDC_E2E_P02_COUNTER_RANGE;
     }
-    return config->cycle_stamp_byte >= 2u &&
-           (uint32_t)config->cycle_stamp_byte + 2u <= config->length &&
-           config->cycle_late <= (uint16_t)HDC_E2E_P02_MAX_CYCLE_LATE;
+    return (config->cycle_stamp_byte >= 2u) &&
+           (((uint32_t)config->cycle_stamp_byte + 2u) <= (uint32_t)config->length) &&
+           (config->cycle_late <= (uint16_t)HDC_E2E_P02_MAX_CYCLE_LATE);
 }
 
 static bool config_valid(const hdc_e2e_p02_config_t *config)
@@ -299,17 +299,20 @@ uint8_t hdc_e2e_p02_cycle_fold(uint32_t cycle)
     return (uint8_t)((cycle >> 4) % (uint32_t)HDC_E2E_P02_CYCLE_EPOCHS);
 }
 
-/* cycle + delta on the count (delta within +-CYCLE_MOD) */
+/* cycle + delta on the count (cycle < CYCLE_MOD, delta within +-CYCLE_MOD) */
 static uint32_t cycle_add(uint32_t cycle, int32_t delta)
 {
-    return (uint32_t)(((int32_t)cycle + delta + (int32_t)CYCLE_MOD) % (int32_t)CYCLE_MOD);
+    const int32_t sum = ((int32_t)cycle + delta) + (int32_t)CYCLE_MOD;
+    const int32_t wrapped = sum % (int32_t)CYCLE_MOD;
+    return (uint32_t)wrapped;
 }
 
 /* cycle - reference on the count, in (-30000, 30000]; both < CYCLE_MOD */
 static int32_t cycle_offset(uint32_t cycle, uint32_t reference)
 {
-    const int32_t d = (int32_t)((cycle + (uint32_t)CYCLE_MOD - reference) % (uint32_t)CYCLE_MOD);
-    return d > (int32_t)CYCLE_HALF ? d - (int32_t)CYCLE_MOD : d;
+    const uint32_t ahead = ((cycle + (uint32_t)CYCLE_MOD) - reference) % (uint32_t)CYCLE_MOD;
+    const int32_t d = (int32_t)ahead;
+    return (d > (int32_t)CYCLE_HALF) ? (d - (int32_t)CYCLE_MOD) : d;
 }
 
 static bool cycle_crc_holds(const hdc_e2e_p02_config_t *config, const uint8_t *frame,
@@ -321,14 +324,15 @@ static bool cycle_crc_holds(const hdc_e2e_p02_config_t *config, const uint8_t *f
 hdc_e2e_status_t hdc_e2e_p02_protect_cycle(const hdc_e2e_p02_config_t *config, uint8_t *frame,
                                            size_t length, uint32_t cycle)
 {
-    if (frame == NULL || !config_valid(config) || config->cycle_bound == 0u ||
-        cycle >= (uint32_t)CYCLE_MOD) {
+    if ((frame == NULL) || !config_valid(config) || (config->cycle_bound == 0u) ||
+        (cycle >= (uint32_t)CYCLE_MOD)) {
         return HDC_E2E_BAD_ARGUMENT;
     }
     if (length != config->length) {
         return HDC_E2E_BAD_LENGTH;
     }
-    frame[1] = (uint8_t)((frame[1] & (uint8_t)~COUNTER_MASK) | (uint8_t)(cycle & COUNTER_MASK));
+    frame[1] = (uint8_t)((uint32_t)frame[1] & ~(uint32_t)COUNTER_MASK) |
+               (uint8_t)(cycle & (uint32_t)COUNTER_MASK);
     if (config->cycle_stamp_byte != 0u) {
         frame[config->cycle_stamp_byte] = (uint8_t)(cycle & 0xFFu);
         frame[config->cycle_stamp_byte + 1u] = (uint8_t)(cycle >> 8);
@@ -347,20 +351,20 @@ static hdc_e2e_status_t frame_cycle(const hdc_e2e_p02_config_t *config, const ui
     if (config->cycle_stamp_byte != 0u) {
         const uint32_t stamp = (uint32_t)frame[config->cycle_stamp_byte] |
                                ((uint32_t)frame[config->cycle_stamp_byte + 1u] << 8);
-        if (stamp >= (uint32_t)CYCLE_MOD || (stamp & COUNTER_MASK) != counter ||
+        if ((stamp >= (uint32_t)CYCLE_MOD) || ((stamp & COUNTER_MASK) != counter) ||
             !cycle_crc_holds(config, frame, length, stamp)) {
             return HDC_E2E_WRONG_CRC;
         }
         *n = stamp;
         *offset = cycle_offset(stamp, r);
-        return (*offset > ahead || *offset < -late) ? HDC_E2E_WRONG_SEQUENCE : HDC_E2E_OK;
+        return ((*offset > ahead) || (*offset < -late)) ? HDC_E2E_WRONG_SEQUENCE : HDC_E2E_OK;
     }
     {
         /* the one cycle in base .. base + 15 with this counter value */
         const uint32_t base = cycle_add(r, -late);
         const uint32_t step = (counter - base) & COUNTER_MASK;
         const uint32_t cand = cycle_add(base, (int32_t)step);
-        const bool in_window = step <= (uint32_t)(late + ahead);
+        const bool in_window = step <= ((uint32_t)late + (uint32_t)ahead);
         if (!in_window || !cycle_crc_holds(config, frame, length, cand)) {
             return (cycle_crc_holds(config, frame, length, cycle_add(cand, -16)) ||
                     (!in_window && cycle_crc_holds(config, frame, length, cand)))
@@ -387,8 +391,8 @@ static hdc_e2e_status_t cycle_status(const hdc_e2e_p02_config_t *config,
         /* a last cycle beyond the window ahead was accepted before the count moved on by half
          * its wrap (or went back): every frame in the window is newer */
         const int32_t last = cycle_offset(state->last_request, r);
-        if (last <= (int32_t)config->cycle_ahead && offset <= last) {
-            return offset == last ? HDC_E2E_REPEATED : HDC_E2E_WRONG_SEQUENCE;
+        if ((last <= (int32_t)config->cycle_ahead) && (offset <= last)) {
+            return (offset == last) ? HDC_E2E_REPEATED : HDC_E2E_WRONG_SEQUENCE;
         }
     } else {
         state->synced = true;
@@ -406,8 +410,8 @@ hdc_e2e_status_t hdc_e2e_p02_check_cycle(const hdc_e2e_p02_config_t *config,
     if (state == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
-    if (frame == NULL || !config_valid(config) || config->cycle_bound == 0u ||
-        cycle >= (uint32_t)CYCLE_MOD) {
+    if ((frame == NULL) || !config_valid(config) || (config->cycle_bound == 0u) ||
+        (cycle >= (uint32_t)CYCLE_MOD)) {
         return record(state, HDC_E2E_BAD_ARGUMENT);
     }
     if (length != config->length) {

@@ -9,7 +9,7 @@ from __future__ import annotations
 import can
 import pytest
 
-from .requests import command, cycle
+from .requests import cycle
 
 
 def _joint1(h, cycle_of: int, position: float) -> can.Message:

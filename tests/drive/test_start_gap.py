@@ -30,15 +30,16 @@ def test_start_after_gap_setpoint_from_before(harness):
         _cycle(h, setpoint=False)
     command(h, "ARM")
     command(h, "START")
-    h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)   # set-point, then a 30 s gap
-    h.cycle += 30000 - (h.cycle + 30000) % 10
+    h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)   # set-point, then a 29 s gap
+    # (a jump of half the 60000-cycle count or more is a SYNC behind the last, refused)
+    h.cycle += 29000 - (h.cycle + 29000) % 10
     replies = _cycle(h, setpoint=False)          # no new set-point in this task cycle
     d = h.drive.drive
     print("start_age", d.start_age, "timeout", d.limits.start_timeout, "setpoint_age",
           d.setpoint_age, "state", h.state)
     assert h.state != lib.HDC_DRIVE_RUNNING, "expired START acted on a set-point from before the gap"
     _expired(h, replies)
-    assert d.setpoint_age >= 30000 - 10, "the gap did not age the set-point"
+    assert d.setpoint_age >= 29000 - 10, "the gap did not age the set-point"
 
 
 def test_setpoint_from_before_gap_does_not_start(harness):

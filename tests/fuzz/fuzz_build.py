@@ -105,20 +105,35 @@ class Run:
                 if "SAFETY VIOLATION: " in line]
 
 
+def _no_aslr() -> list[str]:
+    """libFuzzer's comparison tracing also records pointer values; with address space layout
+    randomisation they differ from run to run and so do the mutations. setarch -R turns it
+    off for the one process (util-linux); without it the runs are seeded but not repeatable."""
+    setarch = shutil.which("setarch")
+    if setarch and subprocess.run([setarch, "-R", "true"], capture_output=True).returncode == 0:
+        return [setarch, "-R"]
+    return []
+
+
 def fuzz(binary: Path, harness: str, runs: int, tmp: Path, seeds: bool) -> Run:
-    """libFuzzer, deterministic (-seed=1, one process), from a copy of the committed seeds
-    or from an empty corpus."""
-    corpus = tmp / f"corpus_{harness}_{'seeds' if seeds else 'empty'}"
-    if corpus.exists():
-        shutil.rmtree(corpus)
+    """libFuzzer from a copy of the committed seeds or from an empty corpus, repeatable: one
+    process, -seed=1, no time-driven corpus reload, no address randomisation, and the same
+    arguments and environment every time (their size moves the stack, whose addresses the
+    comparison tracing sees)."""
+    work = tmp / "run"
+    if work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True)
+    shutil.copy2(binary, work / "harness")
     if seeds:
-        shutil.copytree(SEEDS / harness, corpus)
+        shutil.copytree(SEEDS / harness, work / "corpus")
     else:
-        corpus.mkdir(parents=True)
-    artifacts = tmp / "artifacts"
-    artifacts.mkdir(exist_ok=True)
-    proc = subprocess.run([str(binary), "-seed=1", f"-runs={runs}", f"-max_len={MAX_LEN[harness]}",
-                           f"-artifact_prefix={artifacts}/", "-timeout=20", str(corpus)],
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          errors="replace", timeout=1800)
+        (work / "corpus").mkdir()
+    (work / "artifacts").mkdir()
+    env = {"PATH": "/usr/bin:/bin", "LC_ALL": "C"}
+    proc = subprocess.run([*_no_aslr(), "./harness", "-seed=1", f"-runs={runs}", "-reload=0",
+                           f"-max_len={MAX_LEN[harness]}", "-artifact_prefix=artifacts/",
+                           "-timeout=20", "corpus"],
+                          cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, errors="replace", timeout=1800)
     return Run(proc.returncode, proc.stdout)

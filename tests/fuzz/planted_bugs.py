@@ -21,10 +21,10 @@ class PlantedBug:
     harness: str
     patches: tuple[Patch, ...]
     caught_by: tuple[str, ...]  # the violation messages that name this defect
-    # libFuzzer -runs (-seed=1) within which it is found from an empty corpus: the search
-    # reaches it, not only a seed (about 4x what it took when written: torque_clamp 44,784,
-    # replayed_command 7,702, estop_needs_crc 16, disarm_lifts_estop 51, unvalidated_write 31,
-    # store_ignores_crc 12,267, unpack_sign 2,517)
+    # libFuzzer -runs within which it is found from an empty corpus (the search reaches it,
+    # not only a seed): 3-7x what it took when written, with fuzz_build.fuzz's repeatable
+    # runs (torque_clamp 77,872, replayed_command 6,356, estop_needs_crc 15,
+    # disarm_lifts_estop 51, unvalidated_write 31, store_ignores_crc 10,114, unpack_sign 2,934)
     runs_from_nothing: int
 
 
@@ -47,7 +47,7 @@ BUGS = (
          Patch("firmware/core/src/sliding_mode.c",
                "} else if (u < -p->tau_max[i]) {\n            u = -p->tau_max[i];",
                "} else if (u < -HDC_R(655.0)) {\n            u = -HDC_R(655.0);")),
-        ("TORQUE_CMD torque beyond tau_max",), 200_000),
+        ("TORQUE_CMD torque beyond tau_max",), 300_000),
     # a stale DRIVE_COMMAND (a replay) acts like a new one
     PlantedBug(
         "replayed_command", "drive_rx",

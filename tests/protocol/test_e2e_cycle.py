@@ -13,7 +13,7 @@ import pytest
 from protocol.codec import E2EStatus, Protocol, e2e_config
 from protocol.e2e import CYCLE_MODULUS, E2EReceiver, check_profile2_crc, cycle_fold
 
-from .test_e2e_c import c_check, c_protect, cfg_of, new_rx
+from .test_e2e_c import c_check, cfg_of, new_rx
 
 USABLE = (E2EStatus.OK, E2EStatus.INITIAL)
 
