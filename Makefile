@@ -162,3 +162,11 @@ include firmware/ports/mps2_an386/port.mk
 
 # The STM32G474 drive image (FDCAN, flash store, startup): its own port file.
 -include firmware/ports/stm32g474/port.mk
+
+# Reliability (issue 14): libFuzzer harnesses (make fuzz, fuzz-ci), the sanitizer build and its
+# tests (make test-sanitize), the MISRA gate and gcc -fanalyzer (make misra, analyze), and the
+# fault-injection bench (make faults).
+include firmware/fuzz/fuzz.mk
+include tests/sanitize/sanitize.mk
+include tools/misra/misra.mk
+include hil/faults.mk

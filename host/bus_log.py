@@ -33,7 +33,8 @@ from cantools.database.can import Database
 
 from protocol.bus_budget import worst_case_bits
 from protocol.parameter_table import FAULTS_PATH, load_faults
-from protocol.codec import FrameRejected, Protocol, ProtocolError, load_database
+from protocol.codec import CLOCK_STEPS, FrameRejected, Protocol, ProtocolError, load_database
+from protocol.dbc import e2e_config
 
 DRIVE_NODE = "DRIVE"
 STATE_SIGNAL = "drive_state"
@@ -182,6 +183,10 @@ class RunLog:
     bus_load: BusLoad
     fault_table: dict[int, str] = field(default_factory=dict)
     t_origin: float = 0.0       # times count from this instant, s after the first frame
+    # cycle-bound frames (JOINTn_MEAS, FORCE_MEAS, TASK_SETPOINT) refused before the log's
+    # first SYNC or TORQUE_CMD: a log that starts mid-run has no cycle to judge them by (the
+    # drive ignores them before it knows the cycle too), so they are not counted as rejects
+    unjudged_before_cycle: int = 0
 
     @property
     def t_end(self) -> float:
@@ -347,6 +352,9 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
     t_last = 0.0
     state_changes: list[StateChange] = []
     fault_changes: list[FaultChange] = []
+    cycle_bound = {m.name for m in db.messages if e2e_config(m).cycle_bound}
+    cycle_known = False
+    unjudged = 0
 
     for msg in messages:
         total += 1
@@ -369,6 +377,9 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
         try:
             rx = proto.decode(msg)
         except FrameRejected as exc:
+            if name in cycle_bound and not cycle_known:
+                unjudged += 1   # judged at cycle 0: right for a log from the first cycle on
+                continue
             key = exc.status.name if exc.status is not None else NON_FINITE
             rejected.setdefault(name, Counter())[key] += 1
             continue
@@ -376,6 +387,8 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
             unknown[msg.arbitration_id] += 1
             continue
         accepted[name] += 1
+        if name in CLOCK_STEPS:
+            cycle_known = True
         times[name].append(t)
         for key, value in rx.signals.items():
             values[name][key].append(float(value))
@@ -407,4 +420,5 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
         rejected_by_message={m: dict(c) for m, c in rejected.items()},
         unknown_ids=dict(unknown), other_frames=other, state_changes=state_changes,
         fault_changes=fault_changes, state_names=names,
-        bus_load=BusLoad(bits=bits, bitrate=bitrate, duration_s=t_last), fault_table=faults)
+        bus_load=BusLoad(bits=bits, bitrate=bitrate, duration_s=t_last), fault_table=faults,
+        unjudged_before_cycle=unjudged)

@@ -11,10 +11,9 @@
 typedef char hdc_drive_cycle_count_check[((uint32_t)HDC_SYNC_CYCLE_MODULUS
                                           == (uint32_t)HDC_E2E_P02_CYCLE_MODULUS) ? 1 : -1];
 
-/* A SYNC up to half the count behind the last (30 s) is a replay or a late copy, not a jump
- * ahead: a cycle master that really jumps that far has been silent long enough for the port's
- * sync_timeout_cycles to declare it lost, and then its next SYNC starts the count anew. */
-#define SYNC_BEHIND_WINDOW ((uint32_t)HDC_SYNC_CYCLE_MODULUS / 2U)
+/* How much further ahead than the periods the port saw pass without a SYNC explain a SYNC may
+ * be and still be the next period (sync_refused): lost SYNCs the port's timer did not count. */
+#define SYNC_AHEAD_WINDOW 16U
 #define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 #define PARAM_NO_STORE (-1.0f) /* PARAM_RESPONSE.value of a SAVE without a store */
 
@@ -110,6 +109,8 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     drive->force_cycle = 0U;
     drive->meas_missing_run = 0xFFFFU;
     drive->sync_missing_run = 0U;
+    drive->sync_candidate = 0U;
+    drive->sync_candidate_valid = false;
     drive->start_requested = false;
     drive->start_age = 0U;
     drive->command_refusal = HDC_REFUSAL_NONE;
@@ -651,18 +652,32 @@ static void bridge_lost_syncs(hdc_drive *drive, uint32_t lost)
     }
 }
 
-/* The SYNC cycle `cycle` is not ahead of the last one: the same again, or up to
- * SYNC_BEHIND_WINDOW behind (a replay, a late copy) -- unless the cycle master was lost (the
- * port's sync_timeout_cycles periods without SYNC: the next SYNC starts the count anew). */
-static bool sync_behind(const hdc_drive *drive, uint16_t cycle)
+/* Whether the SYNC cycle `cycle` is the next period. It is when it is ahead of the last one by
+ * no more than the periods that passed without a SYNC (sync_missing_run) and
+ * SYNC_AHEAD_WINDOW explain; not the same cycle again, nor any cycle behind (a replay, a late
+ * copy), nor one far ahead (a replay from before the count wrapped or restarted: taken, a
+ * single SYNC would move the drive's count by up to 60 s). Once the cycle master was lost
+ * (the port's sync_timeout_cycles periods without SYNC) any count may be a restarted master's,
+ * and a replay looks the same: a new count starts only at the second of two consecutive SYNCs
+ * (the first is remembered, not taken), so a lone replayed SYNC never moves the count. */
+static bool sync_take(hdc_drive *drive, uint16_t cycle)
 {
     const uint32_t gap = ((uint32_t)cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS
                           - (uint32_t)drive->cycle) % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
-    if (!drive->cycle_known) {
-        return false;
+    bool take = !drive->cycle_known
+                || ((gap != 0U) && (gap <= ((uint32_t)drive->sync_missing_run + SYNC_AHEAD_WINDOW)));
+    if (!take && drive->cycle_known
+        && (drive->sync_missing_run >= drive->limits.sync_timeout_cycles)) {
+        take = drive->sync_candidate_valid
+               && (cycle == (uint16_t)(((uint32_t)drive->sync_candidate + 1U)
+                                       % (uint32_t)HDC_SYNC_CYCLE_MODULUS));
+        drive->sync_candidate = cycle;
+        drive->sync_candidate_valid = !take;
     }
-    return (gap == 0U) || ((gap >= ((uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW))
-                           && (drive->sync_missing_run < drive->limits.sync_timeout_cycles));
+    if (take) {
+        drive->sync_candidate_valid = false;
+    }
+    return take;
 }
 
 static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
@@ -675,7 +690,7 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
                                                   frame->dlc);
     const bool unpacked = (hdc_can_sync_unpack(&msg, frame->data, frame->dlc) == 0)
                           && (msg.cycle < (uint16_t)HDC_SYNC_CYCLE_MODULUS);
-    const bool behind = unpacked && sync_behind(drive, msg.cycle);
+    bool refused = false;
     /* SYNC carries its cycle: that is its freshness. The counter check only says whether the
      * CRC holds; a good CRC whose counter is off (REPEATED, WRONG_SEQUENCE: an old SYNC, or
      * SYNCs lost in a row) is judged by the cycle, so a burst of lost SYNCs costs no genuine
@@ -687,12 +702,12 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
         drive->e2e_errors = sat_inc32(drive->e2e_errors); /* a bad CRC, length or argument */
         return;
     }
-    if (!unpacked || behind) {
-        if (behind) {
-            /* the check re-anchors on a counter far off, or takes one 15 or 16 frames old as
-             * new: the reference goes back to the last SYNC taken */
-            drive->rx[HDC_RX_SYNC].last_counter = anchor;
-        }
+    refused = unpacked && !sync_take(drive, msg.cycle);
+    if (!unpacked || refused) {
+        /* the check re-anchors on a counter far off, or takes one 15 or 16 frames old (or a
+         * good CRC around a cycle out of range) as new: the reference goes back to the last
+         * SYNC taken */
+        drive->rx[HDC_RX_SYNC].last_counter = anchor;
         reject_value(drive); /* no new period, no joint tick */
         return;
     }
@@ -700,8 +715,8 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
     if (drive->cycle_known) {
         gap = ((uint32_t)msg.cycle + (uint32_t)HDC_SYNC_CYCLE_MODULUS - (uint32_t)drive->cycle)
               % (uint32_t)HDC_SYNC_CYCLE_MODULUS;
-        if (gap >= (uint32_t)HDC_SYNC_CYCLE_MODULUS - SYNC_BEHIND_WINDOW) {
-            gap = 1U; /* the cycle master was lost: a new count, not a gap */
+        if (gap > ((uint32_t)drive->sync_missing_run + SYNC_AHEAD_WINDOW)) {
+            gap = 1U; /* the cycle master was lost (sync_take): a new count, not a gap */
         }
         if (gap > 1U) {
             drive->deadline_misses = sat_add32(drive->deadline_misses, gap - 1U);

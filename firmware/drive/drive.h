@@ -11,9 +11,11 @@
  * most limits.meas_hold_max cycles; after that the drive faults: zero torque, latched.
  * Those four streams are cycle-bound (hdc_e2e_p02_check_cycle): each frame carries its cycle
  * (counter, CRC epoch), a joint or force frame counts only for the cycle it is of, and none
- * older than the last accepted of its stream is used. A SYNC whose cycle is not ahead of the
- * last (the same, or up to 30000 cycles behind) is refused, unless the cycle master was lost
- * (sync_timeout_cycles without SYNC); a stale frame moves no state machine window either.
+ * older than the last accepted of its stream is used. A SYNC whose cycle is not the next
+ * period (the same, any behind, or more than 16 further ahead than the periods counted
+ * without SYNC explain) is refused; once the cycle master was lost (sync_timeout_cycles
+ * without SYNC) a new count starts at two consecutive SYNCs, so a lone replay is never taken
+ * for one; a stale frame moves no state machine window either.
  *
  * States (DBC drive_state): BOOT (hdc_drive_init; only EMERGENCY_STOP is heard) -> (boot:
  * parameters loaded from the store, or defaults) IDLE, or FAULT STORE when the saved set did
@@ -135,6 +137,8 @@ typedef struct {
     uint16_t force_cycle;      /* cycle of the last accepted force frame */
     uint16_t meas_missing_run; /* consecutive cycles without complete joint measurements */
     uint16_t sync_missing_run; /* consecutive port timeouts without SYNC */
+    uint16_t sync_candidate;   /* the master lost: the SYNC cycle a new count would start at, */
+    bool sync_candidate_valid; /* taken when the next SYNC continues it (sync_take) */
     bool start_requested;
     uint16_t start_age;        /* joint cycles since the START waiting in start_requested */
     hdc_drive_refusal command_refusal; /* of the last DRIVE_COMMAND taken by number */

@@ -15,10 +15,11 @@
                        drive's configuration with the drive's own checks (hdc_params_write)
     wire.<fault>.<FRAME>   the rate of one fault kind of hil.bench.wire_faults (drop, late,
                        duplicate, replay, corrupt, reorder) on one frame of the DBC, from RUNNING
-    wire.measurement_delay_cycles   the joint measurements (JOINT1/2_MEAS) arrive this many joint
-                       cycles late, from the first frame on: a constant transport latency. (The
-                       force frame is not delayed: a FORCE_MEAS that misses its task tick keeps
-                       the drive from starting, a firmware rule; vary wire.late.FORCE_MEAS.)"""
+    wire.measurement_delay_cycles   the sensors' latency: from the first frame on, the
+                       measurement frames (JOINT1/2_MEAS, FORCE_MEAS) carry readings this many
+                       joint cycles old, each in its own cycle's E2E header
+                       (hil.bench.wire_faults); a frame held late on the wire is a different
+                       fault, wire.late.<FRAME>, which the drive refuses"""
 from __future__ import annotations
 
 import copy

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from protocol.parameter_table import load_parameters
+
 _high: dict[tuple[int, str], int] = {}
 
 
@@ -36,6 +38,21 @@ def param(h: Any, op: str, param_id: int = 0, value: float = 0.0) -> dict[str, A
     replies = request(h, "PARAM_REQUEST", op=ops[op], param_id=param_id, value=value)
     (r,) = [m for m in replies if m.name == "PARAM_RESPONSE"]
     return dict(r.signals)
+
+
+def ride_out_sync_gaps(h: Any, periods: int) -> None:
+    """Let the drive ride out `periods` lost SYNCs (sync_timeout_cycles raised to `periods`):
+    with more lost than its port counted plus 16, a SYNC is refused as not the next period."""
+    pid = next(p.id for p in load_parameters() if p.name == "sync_timeout_cycles")
+    assert int(param(h, "WRITE", pid, periods)["status"]) == 0
+
+
+def lose_syncs(h: Any, n: int) -> None:
+    """`n` SYNCs lost on the wire: the plant's count moves on and the drive's port times out
+    once per lost period (hdc_drive_sync_timeout), as a port's SYNC watchdog does."""
+    for _ in range(n):
+        h.lib.hdc_drive_sync_timeout(h.drive.drive)
+    h.cycle += n
 
 
 def cycle(h: Any, setpoint: bool = False, skip: int = 0) -> list[Any]:

@@ -112,8 +112,9 @@ def test_a_sync_behind_the_last_is_refused_and_costs_nothing(harness) -> None:
 
 
 def test_the_cycle_master_lost_then_back_with_another_count(harness) -> None:
-    """After sync_timeout_cycles without SYNC the next SYNC starts the count anew, whatever its
-    number, and the cycle-bound streams follow it."""
+    """After sync_timeout_cycles without SYNC a new count starts, whatever its number, at the
+    second of two consecutive SYNCs (a lone replay is not a restart), and the cycle-bound
+    streams follow it."""
     h = harness
     for _ in range(25):
         cycle(h)
@@ -121,6 +122,7 @@ def test_the_cycle_master_lost_then_back_with_another_count(harness) -> None:
         h.lib.hdc_drive_sync_timeout(h.drive.drive)
     h.cycle -= 500                               # a restarted plant, 500 cycles back
     cycles = int(h.drive.drive.cycles)
+    assert not [m for m in cycle(h) if m.name == "TORQUE_CMD"]   # remembered, not taken
     for _ in range(3):
         cycle(h)
     assert int(h.drive.drive.cycles) == cycles + 3

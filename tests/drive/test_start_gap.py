@@ -1,6 +1,6 @@
 """Review: a START past its start_timeout still acts when the expiry was reached through a
 SYNC gap (on_sync adds the lost periods to start_age, run_cycle tests the start condition first)."""
-from .requests import command, cycle as _cycle, param
+from .requests import command, cycle as _cycle, lose_syncs, param, ride_out_sync_gaps
 from protocol.parameter_table import load_parameters
 
 
@@ -9,13 +9,14 @@ def test_start_after_gap(harness):
     lib = h.lib
     pid = next(p.id for p in load_parameters() if p.name == "start_timeout")
     assert int(param(h, "WRITE", pid, 200)["status"]) == 0
+    ride_out_sync_gaps(h, 1000)
     for _ in range(25):
         _cycle(h)
     command(h, "ARM")
     command(h, "START")
     assert h.state == lib.HDC_DRIVE_ARMED
-    # the plant's SYNC numbering jumps by 5000 cycles (5 s of lost SYNCs): start_age >= timeout
-    h.cycle += 5000 - (h.cycle + 5000) % 10   # land on a task cycle
+    # 500 SYNCs lost (0.5 s; the port times out on each): start_age >= timeout
+    lose_syncs(h, 500 - (h.cycle + 500) % 10)   # land on a task cycle
     replies = _cycle(h, setpoint=True)
     print("start_age", h.drive.drive.start_age, "timeout", h.drive.drive.limits.start_timeout,
           "state", h.state)
@@ -26,20 +27,22 @@ def test_start_after_gap(harness):
 def test_start_after_gap_setpoint_from_before(harness):
     h = harness
     lib = h.lib
+    pid = next(p.id for p in load_parameters() if p.name == "start_timeout")
+    assert int(param(h, "WRITE", pid, 200)["status"]) == 0
+    ride_out_sync_gaps(h, 1000)
     for _ in range(25):
         _cycle(h, setpoint=False)
     command(h, "ARM")
     command(h, "START")
-    h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)   # set-point, then a 29 s gap
-    # (a jump of half the 60000-cycle count or more is a SYNC behind the last, refused)
-    h.cycle += 29000 - (h.cycle + 29000) % 10
+    h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)   # set-point, then a 0.9 s gap
+    lose_syncs(h, 900 - (h.cycle + 900) % 10)
     replies = _cycle(h, setpoint=False)          # no new set-point in this task cycle
     d = h.drive.drive
     print("start_age", d.start_age, "timeout", d.limits.start_timeout, "setpoint_age",
           d.setpoint_age, "state", h.state)
     assert h.state != lib.HDC_DRIVE_RUNNING, "expired START acted on a set-point from before the gap"
     _expired(h, replies)
-    assert d.setpoint_age >= 29000 - 10, "the gap did not age the set-point"
+    assert d.setpoint_age >= 900 - 10, "the gap did not age the set-point"
 
 
 def test_setpoint_from_before_gap_does_not_start(harness):
@@ -49,12 +52,13 @@ def test_setpoint_from_before_gap_does_not_start(harness):
     lib = h.lib
     pid = next(p.id for p in load_parameters() if p.name == "start_timeout")
     assert int(param(h, "WRITE", pid, 60000)["status"]) == 0
+    ride_out_sync_gaps(h, 1000)
     for _ in range(25):
         _cycle(h, setpoint=False)
     command(h, "ARM")
     command(h, "START")
     h.send("TASK_SETPOINT", force_axes=2, f_d=10.0, v_d=0.2)
-    h.cycle += 1000 - (h.cycle + 1000) % 10
+    lose_syncs(h, 500 - (h.cycle + 500) % 10)   # longer than setpoint_max_age (50)
     for _ in range(11):
         _cycle(h, setpoint=False)
         assert h.state == lib.HDC_DRIVE_ARMED, "started on a set-point from before the gap"

@@ -60,11 +60,15 @@ class DriveUnderTest(Protocol):
 
 # E2E bookkeeping a rejected frame may change (see the module docstring). rx[i]: the counters
 # and the last status; the receiver's reference (synced, last_counter, last_request) is not here:
-# a rejected frame that moves it changes what the drive accepts next.
+# a rejected frame that moves it changes what the drive accepts next. sync_candidate is: once
+# the cycle master is lost, every SYNC refused is remembered as where a new count would start
+# if the next SYNC continued it; the next genuine SYNC replaces it, so a lone replay leaves
+# what the drive does next as it was (the outputs and states after it are still compared).
 _BOOKKEEPING = re.compile(
     r"^(rx\[\d+\]\.(last_status|error_count|lost_count|status_count)"
     r"|sm\[\d+\]\..*"
-    r"|e2e_errors|value_rejects|tx_param\..*|tx_trace_status\..*|param_request|param_op"
+    r"|e2e_errors|value_rejects|sync_candidate|sync_candidate_valid"
+    r"|tx_param\..*|tx_trace_status\..*|param_request|param_op"
     r"|txq\[\d+\]\..*|tx_head)$")
 
 

@@ -90,7 +90,7 @@ def run(seed: int, frames: int, make_drive: Callable[[], DriveUnderTest],
                 recent.append(_describe(n, event, before, a.state, out_a))
                 if monitor.check(event, before, a, out_a, b, out_b):
                     b.copy_from(a)
-                traffic.heard(out_a)
+                traffic.heard(out_a, event.frame)
                 if event.frame.id == sync_id and any(f.id == torque_id for f in out_a):
                     took_sync = True
                 n += 1

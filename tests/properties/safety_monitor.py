@@ -186,8 +186,12 @@ class SafetyMonitor:
     # -- 4. the twin ----------------------------------------------------------------------------
     def _twin(self, d: Delivery, a: Any, out_a: list[Frame], b: Any, out_b: list[Frame]) -> bool:
         if d.to_twin:
-            return self._compare(f"after {d.name} ({d.kind}), which both took", a, out_a, b,
-                                 out_b)
+            if self._compare(f"after {d.name} ({d.kind}), which both took", a, out_a, b, out_b):
+                return True
+            # a command both refused, for reasons that differ only because the E2E windows
+            # (bookkeeping earlier stale frames may move) differ: the same effect, so the twin
+            # takes the drive's reason, or a later frame would be blamed for the difference
+            return d.name == "DRIVE_COMMAND" and a.effect_differences(b) == ["command_refusal"]
         self.tally.twin_checks[d.kind.split(" (")[0].split(",")[0]] += 1
         for f in out_a:
             if not self._stale_answer(f, d):

@@ -21,11 +21,11 @@ from .firmware_drive import FirmwareDrive
 from .frame import Frame, State
 from .mutant_build import FIRMWARE, build_mutant
 from .random_run import RandomFrameFailure, run
-from .traffic import Rates
+from .traffic import CYCLIC, Rates
 
 SEED = 20240614
-# the rates today's firmware passes (test_random_frames.STALE_CYCLIC_STREAMS)
-RATES = Rates(stale_cyclic=frozenset())
+# the rates of the suite's random run (stale frames on every cyclic stream)
+RATES = Rates(stale_cyclic=frozenset(CYCLIC))
 _PROTO = Protocol()
 _ID = {m.name: m.frame_id for m in _PROTO.db.messages}
 

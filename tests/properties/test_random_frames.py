@@ -6,14 +6,10 @@ in every failure, with the command that replays it. HDC_PROPERTY_FRAMES sets the
 (default 1,000,000; `make test-sanitize` runs fewer under ASan).
 
 Stale cyclic frames (a duplicate, replay or late SYNC, JOINTn_MEAS, FORCE_MEAS or
-TASK_SETPOINT) go only to the streams in STALE_CYCLIC_STREAMS, today none: today's firmware
-fails property 4 on them (a stale frame takes a slot of the stream's E2E state machine window
-and pushes a corrupted frame's error out; a SYNC from before a jump of the count re-anchors
-the SYNC counter), which tests/properties/test_stale_cyclic_frames.py shows frame by frame
-(xfail, strict). When the firmware is fixed those tests XPASS and fail: then put the streams
-here.
-HDC_PROPERTY_STALE_CYCLIC=SYNC,JOINT1_MEAS,... (or "all") sets them for one run. Stale request
-frames (DRIVE_COMMAND, PARAM_REQUEST, TRACE_READ) are always on."""
+TASK_SETPOINT) go to the streams in STALE_CYCLIC_STREAMS, all of them;
+tests/properties/test_stale_cyclic_frames.py shows the two defects they used to find frame by
+frame. HDC_PROPERTY_STALE_CYCLIC=SYNC,JOINT1_MEAS,... (or "all", or "" for none) sets them for
+one run. Stale request frames (DRIVE_COMMAND, PARAM_REQUEST, TRACE_READ) are always on."""
 from __future__ import annotations
 
 import os
@@ -28,7 +24,7 @@ from .firmware_drive import FirmwareDrive
 from .random_run import FRAMES_VARIABLE, SEED_VARIABLE, RunReport, run
 from .traffic import CYCLIC, Rates
 
-STALE_CYCLIC_STREAMS: frozenset[str] = frozenset()
+STALE_CYCLIC_STREAMS: frozenset[str] = frozenset(CYCLIC)
 STALE_CYCLIC_VARIABLE = "HDC_PROPERTY_STALE_CYCLIC"
 
 

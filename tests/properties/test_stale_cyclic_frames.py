@@ -1,17 +1,15 @@
 """Property 4 on the cyclic streams, frame by frame: a stale frame (a duplicate, a replay) must
 have no effect, shown with the drive and its twin that never got the stale frames.
 
-- A replayed SYNC must cost no cycle: the SYNC check used to re-anchor its counter on the
-  replay (WRONG_SEQUENCE), so the next genuine SYNC was refused (fixed: on_sync keeps the
-  reference for a SYNC behind). After the count has jumped (a SYNC far ahead, taken), a replay
-  from before the jump is not "behind" in on_sync's window and still re-anchors: xfail(strict).
-- A stale frame must not take a slot of its stream's E2E state machine window: drive.c accept
-  and accept_cycle feed every check result to hdc_e2e_sm_check, REPEATED and WRONG_SEQUENCE as
-  "neither", pushing older results out, so duplicates flush corrupted frames from the window,
-  and a drive that faults MEAS_LOST without them stays ARMED with them. xfail(strict) until
-  the firmware is fixed: then it passes, pytest reports it as failing, and the marker goes and
-  test_random_frames.STALE_CYCLIC_STREAMS gets the cyclic streams (the random run finds this
-  within a few hundred thousand frames, so it runs without stale cyclic frames until then).
+- A replayed SYNC must cost no cycle, also after the count has jumped (a SYNC far ahead,
+  taken): the drive judges a SYNC by the cycle it carries and never re-anchors on a replay.
+  (The SYNC check used to re-anchor its counter on the replay, WRONG_SEQUENCE, so the next
+  genuine SYNC was refused.)
+- A stale frame must not take a slot of its stream's E2E state machine window: otherwise
+  duplicates flush corrupted frames from the window, and a drive that faults MEAS_LOST
+  without them stays ARMED with them. (drive.c used to feed every check result to
+  hdc_e2e_sm_check, REPEATED and WRONG_SEQUENCE as "neither"; the random run found that
+  within a few hundred thousand frames.)
 
 The controls show the set-up itself works."""
 from __future__ import annotations
@@ -102,17 +100,61 @@ def test_a_replayed_sync_costs_no_cycle(bench: TwinBench) -> None:
     assert _torque_cycles(out) == [6], "the genuine SYNC(6) after the replayed SYNC(2) was refused"
 
 
-@pytest.mark.xfail(strict=True, reason="a SYNC from before a jump of the count is not behind "
-                   "in on_sync's 4000-cycle window: its WRONG_SEQUENCE re-anchors the counter")
+def _master_lost(bench: TwinBench) -> None:
+    """The cycle master goes silent for the port's sync_timeout_cycles periods: both drives
+    count the periods without SYNC (hdc_drive_sync_timeout)."""
+    for _ in range(int(bench.drive.drive.limits.sync_timeout_cycles)):
+        bench.twin.sync_timeout()
+        bench.drive.sync_timeout()
+
+
 def test_a_replayed_sync_costs_no_cycle_after_the_count_jumped(bench: TwinBench) -> None:
     syncs = [bench.run_cycle()[0] for _ in range(6)]
-    bench.cycle = 20_000                                  # the cycle master jumps ahead
+    _master_lost(bench)
+    bench.cycle = 20_000                                  # the restarted master's new count
     _, out = bench.run_cycle()
-    assert _torque_cycles(out) == [20_000]
-    assert bench.stale(_frame(syncs[2])) == []            # SYNC(2) from before the jump
+    assert _torque_cycles(out) == []                      # a new count starts at two in a row
     _, out = bench.run_cycle()
-    assert _torque_cycles(bench.twin_sent) == [20_001]
-    assert _torque_cycles(out) == [20_001], "the genuine SYNC after the replay was refused"
+    assert _torque_cycles(out) == [20_001]
+    assert bench.stale(_frame(syncs[2])) == []            # SYNC(2) from before the restart
+    _, out = bench.run_cycle()
+    assert _torque_cycles(bench.twin_sent) == [20_002]
+    assert _torque_cycles(out) == [20_002], "the genuine SYNC after the replay was refused"
+
+
+def test_a_lone_replayed_sync_starts_no_new_count_when_the_master_is_lost(
+        bench: TwinBench) -> None:
+    syncs = [bench.run_cycle()[0] for _ in range(30)]
+    _master_lost(bench)
+    assert bench.stale(_frame(syncs[3])) == []            # SYNC(3): 27 behind
+    bench.cycle += int(bench.drive.drive.limits.sync_timeout_cycles)   # the master resumes
+    _, out = bench.run_cycle()
+    assert _torque_cycles(out) == _torque_cycles(bench.twin_sent) == [bench.cycle - 1], (
+        "the resumed master's SYNC was refused after a replay")
+
+
+def test_a_replayed_sync_from_far_ahead_moves_nothing(bench: TwinBench) -> None:
+    """A replay from before the master restarted (or from before the count wrapped) is ahead
+    of today's count: taken, it would move the drive's cycle by up to 60 s and answer."""
+    bench.cycle = 20_000
+    old = [bench.run_cycle()[0] for _ in range(6)]
+    _master_lost(bench)
+    bench.cycle = 5_000                                   # the master restarts lower
+    for _ in range(7):
+        bench.run_cycle()
+    assert bench.stale(_frame(old[3])) == []              # SYNC(20003): 15,000 ahead
+    assert bench.drive.effect_differences(bench.twin) == []
+    _, out = bench.run_cycle()
+    assert _torque_cycles(out) == _torque_cycles(bench.twin_sent) == [5_007]
+
+
+def test_control_syncs_lost_within_the_window_are_bridged(bench: TwinBench) -> None:
+    """SYNCs lost without the port counting them (up to 16): the next one is still taken."""
+    for _ in range(4):
+        bench.run_cycle()
+    bench.cycle += 15                                      # 15 SYNCs that never came
+    _, out = bench.run_cycle()
+    assert _torque_cycles(out) == [19]
 
 
 def _corrupt(bench: TwinBench, msg: Any) -> Frame:
@@ -147,8 +189,6 @@ def test_control_a_fourth_corrupted_joint_frame_in_ten_faults_an_armed_drive(
     assert bench.drive.fault_bits & 0x0001   # MEAS_LOST
 
 
-@pytest.mark.xfail(strict=True, reason="duplicates take E2E state machine slots and flush "
-                   "corrupted frames from the window (drive.c accept_cycle -> hdc_e2e_sm_check)")
 def test_duplicated_joint_frames_do_not_hide_corrupted_ones(bench: TwinBench) -> None:
     bench.arm()
     for _ in range(3):

@@ -139,17 +139,25 @@ class Traffic:
         self._reset_receivers()
         self._numbers = {n: 0 for n in REQUESTS}
         self._history: dict[str, deque[Any]] = {n: deque(maxlen=20) for n in RECEIVED}
+        # SYNC payloads of the history with the order they were sent in (_sync_not_newer)
+        self._sync_count = 0
+        self._sync_sent: deque[tuple[bytes, int]] = deque(maxlen=20)
 
     # -- the host's receivers: the drive as it should be -------------------------------------
     def _reset_receivers(self) -> None:
         self._mirror = {n: E2EReceiver(self._config[n], clock=CycleClock())
                         for n in (*CYCLIC, *REQUESTS)}
         self._collecting: int | None = None   # the cycle the drive collects, once known
+        self._sync_taken = -1                  # sending order of the last SYNC the drive took
 
-    def heard(self, frames: list[Frame]) -> None:
-        """What the drive sent: TORQUE_CMD(k) ends cycle k, the drive collects k + 1."""
+    def heard(self, frames: list[Frame], delivered: Frame | None = None) -> None:
+        """What the drive sent (on `delivered`): TORQUE_CMD(k) ends cycle k, the drive collects
+        k + 1."""
         for f in frames:
             if f.id == self._torque_id:
+                if delivered is not None and delivered.id == self._id["SYNC"]:
+                    self._sync_taken = next((k for p, k in reversed(self._sync_sent)
+                                             if p == delivered.data[:4]), self._sync_taken)
                 self._collecting = (f.data[2] | f.data[3] << 8) + 1
                 if self._collecting >= 60000:
                     self._collecting = 0
@@ -398,6 +406,9 @@ class Traffic:
         else:
             payload = self._raw(name, raw)
         self._history[name].append(payload)
+        if name == "SYNC":
+            self._sync_count += 1
+            self._sync_sent.append((payload[:4], self._sync_count))
         fault = self._fault()
         if fault in ("duplicate", "replay", "late") and name not in self.rates.stale_cyclic:
             fault = ""
@@ -439,7 +450,17 @@ class Traffic:
         status = self._probe(name, payload, len(payload))
         if status is None or status in _USABLE:
             return None
+        if name == "SYNC" and not self._sync_not_newer(payload):
+            return None   # an earlier copy of a SYNC the drive never took is not stale to it
         return self._delivery(name, payload, f"{kind} ({status.name})", False)
+
+    def _sync_not_newer(self, payload: bytes) -> bool:
+        """The drive judges SYNC by its cycle (its counter only tells a good CRC), so the
+        counter probe cannot say which copies are stale: one is when it was sent no later than
+        the last SYNC the drive took (TORQUE_CMD). A copy of a SYNC sent after it that the
+        drive never got is news to it, not a replay."""
+        sent = next((k for p, k in reversed(self._sync_sent) if p == payload[:4]), None)
+        return sent is not None and sent <= self._sync_taken
 
     def _request(self, name: str, encode: Callable[[int], Any] | None,
                  raw: bytes | None = None) -> Iterator[Event]:

@@ -122,14 +122,17 @@ def test_a_measurement_after_its_cycle_closed_does_not_close_the_next_one():
     plant = Protocol()
     joint1, joint2 = plant.encoder("JOINT1_MEAS"), plant.encoder("JOINT2_MEAS")
     lib.hdc_drive_open_cycle(d)
+    plant.open_cycle(0)                # the plant's frames carry their cycle (cycle-bound E2E)
     drive.handle(joint1(0.5, 0.0))
     drive.handle(joint2(1.0, 0.0))
     assert lib.hdc_drive_cycle_complete(d)
     lib.hdc_drive_close_cycle(d)
-    drive.handle(joint1(0.5, 0.0))     # late: after cycle 0 closed
-    drive.handle(joint2(1.0, 0.0))
+    late = joint1(0.5, 0.0), joint2(1.0, 0.0)   # late: of cycle 0, after it closed
     lib.hdc_drive_open_cycle(d)        # SYNC(1)
+    for frame in late:
+        drive.handle(frame)
     assert not lib.hdc_drive_cycle_complete(d)
+    plant.open_cycle(1)
     drive.handle(joint1(0.5, 0.0))     # the answers to SYNC(1)
     drive.handle(joint2(1.0, 0.0))
     assert lib.hdc_drive_cycle_complete(d)

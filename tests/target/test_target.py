@@ -62,7 +62,7 @@ def test_paper_task_meets_the_dead_beat_figures(target: Target) -> None:
     force_step, velocity_step = s.segments[1], s.segments[2]
     assert force_step.force_settle_samples == 3, "the force loop is dead-beat in 3 samples"
     assert velocity_step.velocity_settle_samples == 2, "the velocity loop in 2"
-    assert s.host_e2e_total == 0 and not s.faults_seen
+    assert s.host_e2e_total == 0 and not s.faults_seen, s.host_e2e_rejects
 
 
 def test_locked_parameters_refused_while_armed_and_estop_latches_zero_torque(target: Target

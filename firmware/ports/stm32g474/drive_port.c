@@ -5,6 +5,8 @@
 #include "board.h"
 #include "hdc_can.h"
 
+#include <stddef.h>
+
 /* The shortest period the WWDG can bracket with its margins at 170 MHz (wwdg.h rules (1)-(5)
  * hold for every period from 211 us; tests/stm32 checks 250 us .. 40 ms). */
 #define MIN_JOINT_PERIOD_US 250U
@@ -21,8 +23,8 @@ static const uint16_t DRIVE_RX_IDS[] = {
 
 const uint16_t *hdc_g4_drive_rx_ids(uint8_t *count)
 {
-    if (count != 0) {
-        *count = (uint8_t)(sizeof DRIVE_RX_IDS / sizeof DRIVE_RX_IDS[0]);
+    if (count != NULL) {
+        *count = (uint8_t)(sizeof(DRIVE_RX_IDS) / sizeof(DRIVE_RX_IDS[0]));
     }
     return DRIVE_RX_IDS;
 }
@@ -31,7 +33,7 @@ static uint32_t cycles_to_ns(uint32_t cycles)
 {
     /* 170 MHz: 1000/170 ns per cycle = 100/17 */
     const uint64_t ns = ((uint64_t)cycles * 100U) / 17U;
-    return ns > 0xFFFFFFFFULL ? 0xFFFFFFFFUL : (uint32_t)ns;
+    return (ns > 0xFFFFFFFFULL) ? 0xFFFFFFFFUL : (uint32_t)ns;
 }
 
 /* ---- the parameter store behind the watchdog hold ---------------------------------------
@@ -40,7 +42,7 @@ static uint32_t cycles_to_ns(uint32_t cycles)
  * (the drive refuses SAVE then too; here a write is refused outright). */
 static bool flash_writes_allowed(const hdc_g4_drive_port *port)
 {
-    return port->drive.state != HDC_DRIVE_ARMED && port->drive.state != HDC_DRIVE_RUNNING;
+    return (port->drive.state != HDC_DRIVE_ARMED) && (port->drive.state != HDC_DRIVE_RUNNING);
 }
 
 static int guarded_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
@@ -79,7 +81,7 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
     hdc_drive_limits limits;
     hdc_status st;
     real_t period_us;
-    if (port == 0 || can == 0 || joint_ticks == 0 || wwdg_regs == 0) {
+    if ((port == NULL) || (can == NULL) || (joint_ticks == NULL) || (wwdg_regs == NULL)) {
         return HDC_E_NULL;
     }
     hdc_config_paper_defaults(&cfg);
@@ -88,20 +90,20 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
     if (st != HDC_OK) {
         return st;
     }
-    port->wwdg_regs = 0;
-    port->wwdg.regs = 0; /* not started: a hold during the boot below does nothing */
+    port->wwdg_regs = NULL;
+    port->wwdg.regs = NULL; /* not started: a hold during the boot below does nothing */
     port->wwdg.held = false;
     port->wwdg.holds = 0U;
     port->medium = store;
-    if (store != 0) {
+    if (store != NULL) {
         port->guarded = *store;
         port->guarded.ops = &GUARDED_OPS;
         port->guarded.ctx = port;
     }
     /* the stored set over the defaults, or defaults */
-    hdc_drive_boot(&port->drive, store != 0 ? &port->guarded : 0);
+    hdc_drive_boot(&port->drive, (store != NULL) ? &port->guarded : NULL);
     period_us = hdc_config_joint_period(&port->drive.cfg) * HDC_R(1e6);
-    if (!(period_us >= (real_t)MIN_JOINT_PERIOD_US && period_us <= (real_t)MAX_JOINT_PERIOD_US)) {
+    if (!((period_us >= (real_t)MIN_JOINT_PERIOD_US) && (period_us <= (real_t)MAX_JOINT_PERIOD_US))) {
         return HDC_E_JOINT_RATIO; /* also false for a NaN */
     }
     port->can = can;
@@ -129,17 +131,17 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
 
 void hdc_g4_drive_port_start_watchdog(hdc_g4_drive_port *port)
 {
-    if (port != 0 && port->wwdg_regs != 0) {
+    if ((port != NULL) && (port->wwdg_regs != NULL)) {
         hdc_g4_wwdg_start(&port->wwdg, port->wwdg_regs, &port->wwdg_cfg);
     }
 }
 
 uint32_t hdc_g4_drive_port_timer_us(const hdc_g4_drive_port *port)
 {
-    if (port == 0) {
+    if (port == NULL) {
         return 0U;
     }
-    return port->master ? port->joint_period_us : port->joint_period_us + port->joint_period_us / 2U;
+    return port->master ? port->joint_period_us : (port->joint_period_us + (port->joint_period_us / 2U));
 }
 
 /* Once the monitor has tripped the WWDG the part is resetting: nothing more may run (on the
@@ -156,7 +158,7 @@ static void flush_tx(hdc_g4_drive_port *port)
         return;
     }
     /* only pop what the TX FIFO can take: the rest waits in the drive's own queue */
-    while (hdc_fdcan_tx_free(port->can) > 0U && hdc_drive_pop_tx(&port->drive, &f)) {
+    while ((hdc_fdcan_tx_free(port->can) > 0U) && hdc_drive_pop_tx(&port->drive, &f)) {
         hdc_fdcan_frame out;
         uint32_t i;
         out.id = f.id;
@@ -165,7 +167,7 @@ static void flush_tx(hdc_g4_drive_port *port)
             out.data[i] = f.data[i];
         }
         if (hdc_fdcan_send(port->can, &out) != HDC_FDCAN_OK) {
-            port->tx_refused = (port->tx_refused == 0xFFFFFFFFUL) ? port->tx_refused : port->tx_refused + 1U;
+            port->tx_refused = (port->tx_refused == 0xFFFFFFFFUL) ? port->tx_refused : (port->tx_refused + 1U);
         }
     }
 }
@@ -204,10 +206,10 @@ static bool check_tick(hdc_g4_drive_port *port, const tick_evidence *before)
     const hdc_drive *d = &port->drive;
     const uint32_t torques = ((uint32_t)d->tx_torque.counter - before->torque) & 0xFU;
     const uint32_t statuses = ((uint32_t)d->tx_status.counter - before->status) & 0xFU;
-    const bool new_cycle = d->cycle_known && (!port->tick_cycle_known || d->cycle != port->tick_cycle);
-    const bool task_cycle = d->cfg.joint_ratio == 0U || (d->cycle % d->cfg.joint_ratio) == 0U;
+    const bool new_cycle = d->cycle_known && (!port->tick_cycle_known || (d->cycle != port->tick_cycle));
+    const bool task_cycle = (d->cfg.joint_ratio == 0U) || ((d->cycle % d->cfg.joint_ratio) == 0U);
     uint32_t i;
-    if (!new_cycle && torques == 0U && statuses == 0U) {
+    if (!new_cycle && (torques == 0U) && (statuses == 0U)) {
         return false;
     }
     if (!new_cycle) {
@@ -259,8 +261,8 @@ static bool sync_cycle(hdc_g4_drive_port *port, const hdc_can_frame *f)
     if (!check_tick(port, &before)) {
         /* not a cycle: the timer runs on to the SYNC timeout of the last good SYNC */
         hdc_g4_seqmon_abandon(&port->seq);
-        port->sync_refused = port->sync_refused == 0xFFFFFFFFUL ? port->sync_refused
-                                                                : port->sync_refused + 1U;
+        port->sync_refused = (port->sync_refused == 0xFFFFFFFFUL) ? port->sync_refused
+                                                                  : (port->sync_refused + 1U);
         flush_tx(port);
         return false;
     }
@@ -278,7 +280,7 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
     bool completed = false;
     hdc_fdcan_frame rx;
     uint32_t n, ticks;
-    if (port == 0 || tripped(port)) {
+    if ((port == NULL) || tripped(port)) {
         return false;
     }
     for (n = 0U; n < RX_PER_POLL && !tripped(port) && hdc_fdcan_receive(port->can, &rx); ++n) {
@@ -289,7 +291,7 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
         for (i = 0U; i < 8U; ++i) {
             f.data[i] = rx.data[i];
         }
-        if (f.id == HDC_CAN_SYNC_FRAME_ID && !port->master) {
+        if ((f.id == HDC_CAN_SYNC_FRAME_ID) && !port->master) {
             completed = sync_cycle(port, &f) || completed;
         } else {
             hdc_drive_receive(&port->drive, &f);
@@ -301,12 +303,12 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
     }
     if (port->master && port->cycle_open &&
         (hdc_drive_cycle_complete(&port->drive) ||
-         hdc_g4_cycles() - port->cycle_opened_at >= port->deadline_cycles)) {
+         ((hdc_g4_cycles() - port->cycle_opened_at) >= port->deadline_cycles))) {
         close_cycle(port);
     }
     ticks = *port->joint_ticks;
     if (ticks != port->last_ticks) {
-        if (ticks - port->last_ticks > 1U) {
+        if ((ticks - port->last_ticks) > 1U) {
             port->late_ticks++;
         }
         port->last_ticks = ticks;
@@ -323,8 +325,8 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
             port->cycle_open = true;
         } else {
             /* 1.5 periods without a SYNC the drive took */
-            port->sync_timeouts = port->sync_timeouts == 0xFFFFFFFFUL ? port->sync_timeouts
-                                                                      : port->sync_timeouts + 1U;
+            port->sync_timeouts = (port->sync_timeouts == 0xFFFFFFFFUL) ? port->sync_timeouts
+                                                                        : (port->sync_timeouts + 1U);
             hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TIMEOUT);
             hdc_drive_sync_timeout(&port->drive);
             flush_tx(port);

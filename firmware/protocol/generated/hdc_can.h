@@ -365,7 +365,7 @@ struct hdc_can_drive_command_t {
 /**
  * Signals in message SYNC.
  *
- * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles. Freshness: its cycle, which must be ahead of the last SYNC's (the same or up to 30000 cycles behind is refused); the counter check (max delta counter 2) only tells a good CRC, so a burst of lost SYNCs costs no genuine one. E2E: state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
+ * Joint-cycle sync from the cycle master, 1 kHz. SYNC(k) closes cycle k: the measurements of cycle k are sent before it, the drive computes on it and answers with one TORQUE_CMD(k). Cycles with cycle % joint_ratio == 0 are task cycles. Freshness: its cycle, which must be the next period: at most 16 cycles further ahead of the last SYNC's than the periods the drive counted without one (the same, any cycle behind, or one further ahead is refused, until the cycle master is lost); the counter check (max delta counter 2) only tells a good CRC, so a burst of lost SYNCs costs no genuine one. E2E: state machine over the last 10 frames (one task period): VALID after 2 good frames with no error, INVALID at the 4th corrupted frame within 10 (the link is failing even when no 4 are lost in a row, which the hold limit catches), VALID again after 8 good of 10 with none corrupted.
  *
  * All signal values are as on the CAN bus.
  */
