@@ -1,8 +1,9 @@
 """One CAN frame as the drive's port hands it over (hdc_can_frame), and the drive's states."""
 from __future__ import annotations
 
-from enum import IntEnum
 from typing import NamedTuple
+
+from protocol.dbc import DriveState
 
 
 class Frame(NamedTuple):
@@ -13,15 +14,8 @@ class Frame(NamedTuple):
     data: bytes
 
 
-class State(IntEnum):
-    """hdc_drive_state (firmware/drive/drive.h), the DBC's drive_state values."""
-
-    IDLE = 0
-    ARMED = 1
-    RUNNING = 2
-    FAULT = 3
-    ESTOP = 4
-    BOOT = 5
+# hdc_drive_state (firmware/drive/drive.h), the DBC's drive_state values
+State = DriveState
 
 
 # How far a state is from commanding torque: a drive may only ever be as cautious as its twin

@@ -412,14 +412,11 @@ class Traffic:
         fault = self._fault()
         if fault in ("duplicate", "replay", "late") and name not in self.rates.stale_cyclic:
             fault = ""
-        if fault == "drop":
+        corrupted, goes_on = self._lost_or_corrupted(name, payload, fault)
+        if corrupted is not None:
+            yield corrupted
+        if not goes_on:
             return
-        if fault == "corrupt":
-            bad = self._corrupt_copy(name, payload)
-            if bad is not None:
-                yield bad
-            if self.rng.random() < 0.5:
-                return   # the corrupted copy was all that came
         if fault == "replay":
             yield from self._stale(name)
         # the newest frame of its stream: the twin takes it too, whatever the E2E says (a
@@ -435,6 +432,17 @@ class Traffic:
                 yield stale
         elif fault == "late":
             yield from self._stale(name)
+
+    def _lost_or_corrupted(self, name: str, payload: bytes,
+                           fault: str) -> tuple[Delivery | None, bool]:
+        """What a "drop" or "corrupt" fault makes of a frame: the corrupted copy that comes
+        first (None if none), and whether the frame itself still comes (a dropped one does not,
+        and half the time the corrupted copy is all that came)."""
+        if fault == "drop":
+            return None, False
+        if fault == "corrupt":
+            return self._corrupt_copy(name, payload), self.rng.random() >= 0.5
+        return None, True
 
     def _stale(self, name: str) -> Iterator[Event]:
         """An earlier frame of the stream, if the receiver refuses it (a frame 14 or 15 frames
@@ -476,14 +484,11 @@ class Traffic:
             payload = sender.protect(self._with_sequence(name, body, sequence))
         self._history[name].append(payload)
         fault = self._fault()
-        if fault == "drop":
+        corrupted, goes_on = self._lost_or_corrupted(name, payload, fault)
+        if corrupted is not None:
+            yield corrupted
+        if not goes_on:
             return
-        if fault == "corrupt":
-            bad = self._corrupt_copy(name, payload)
-            if bad is not None:
-                yield bad
-            if rng.random() < 0.5:
-                return
         if fault in ("replay", "late"):
             yield from self._stale_request(name)
         genuine = self._judged_request(name, payload, "request")
@@ -525,14 +530,11 @@ class Traffic:
             else self._raw(name, None)
         self._history[name].append(payload)
         fault = self._fault()
-        if fault == "drop":
+        corrupted, goes_on = self._lost_or_corrupted(name, payload, fault)
+        if corrupted is not None:
+            yield corrupted
+        if not goes_on:
             return
-        if fault == "corrupt":
-            bad = self._corrupt_copy(name, payload)
-            if bad is not None:
-                yield bad
-            if self.rng.random() < 0.5:
-                return
         if fault in ("replay", "late") and len(self._history[name]) > 1:
             payload = self.rng.choice(list(self._history[name])[:-1])
         if drive.trace_granted:
