@@ -13,7 +13,7 @@ paper task's deadbeat run on the lockstep bench) and summed per kind:
   injected while the drive was RUNNING.
 - detected: by E2E -- the drive's own full-width E2E error count (hdc_drive.e2e_errors, read
   through cffi: DRIVE_STATUS.e2e_errors is 8 bits and saturates) rose while it handled the
-  injected frame; by its value checks -- value_rejects rose (a SYNC behind the last); by
+  injected frame; by its value checks -- value_rejects rose (a SYNC not the next period); by
   supervision -- a frame the layer removed (drop) was missed at the next SYNC: the joint held
   (meas_missing_run), the force or set-point aged (force_age, setpoint_age), the SYNC's
   period counted as lost (deadline_misses). accepted: an injected frame the drive took

@@ -100,8 +100,11 @@ static int flush_drive_tx(int fd, hdc_drive *drive)
 }
 
 /* Read and handle frames until t_end_ns, or until the open cycle has all its measurements
- * (until_complete), or until a SYNC was handled (until_sync: returns 1). 0: time is up or the
- * wait condition holds; -1 on error. */
+ * (until_complete), or until the drive took a SYNC (until_sync: returns 1; it answered with a
+ * TORQUE_CMD). A SYNC it refused (corrupt, stale, not the next period) is no cycle: the SYNC
+ * watchdog runs on, so a master whose count the drive cannot follow is declared lost (and a
+ * new count starts) instead of being refused forever. 0: time is up or the wait condition
+ * holds; -1 on error. */
 static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_complete,
                    int until_sync, timing_stats *st)
 {
@@ -140,6 +143,7 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
         }
         if (r == 1) {
             const long long t0 = now_ns();
+            const uint8_t torques = drive->tx_torque.counter; /* moves once per TORQUE_CMD */
             hdc_drive_receive(drive, &f);
             if (f.id == 0x080U) {
                 const long long dt = now_ns() - t0;
@@ -151,7 +155,7 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
             if (flush_drive_tx(fd, drive) != 0) {
                 return -1;
             }
-            if (until_sync && (f.id == 0x080U)) {
+            if (until_sync && (f.id == 0x080U) && (drive->tx_torque.counter != torques)) {
                 return 1;
             }
         }
