@@ -1,5 +1,7 @@
 #include "drive.h"
 
+#include <stddef.h>
+
 #include "drive_signals.h"
 #include "hdc_can.h"
 #include "hdc_can_e2e.h"
@@ -19,14 +21,17 @@ typedef char hdc_drive_cycle_count_check[((uint32_t)HDC_SYNC_CYCLE_MODULUS
 
 static const real_t ZERO_TAU[2] = {HDC_R(0.0), HDC_R(0.0)}; /* read-only: rodata */
 
-static uint32_t sat_inc32(uint32_t v) { return v == 0xFFFFFFFFUL ? v : v + 1U; }
-static uint16_t sat_inc16(uint16_t v) { return v == 0xFFFFU ? v : (uint16_t)(v + 1U); }
-static uint32_t sat_add32(uint32_t a, uint32_t b) { return a > 0xFFFFFFFFUL - b ? 0xFFFFFFFFUL : a + b; }
+static uint32_t sat_inc32(uint32_t v) { return (v == 0xFFFFFFFFUL) ? v : (v + 1U); }
+static uint16_t sat_inc16(uint16_t v) { return (v == 0xFFFFU) ? v : (uint16_t)(v + 1U); }
+static uint32_t sat_add32(uint32_t a, uint32_t b)
+{
+    return (a > (0xFFFFFFFFUL - b)) ? 0xFFFFFFFFUL : (a + b);
+}
 static uint16_t sat_add16(uint16_t a, uint32_t b)
 {
-    return b > 0xFFFFUL - (uint32_t)a ? (uint16_t)0xFFFFU : (uint16_t)((uint32_t)a + b);
+    return (b > (0xFFFFUL - (uint32_t)a)) ? (uint16_t)0xFFFFU : (uint16_t)((uint32_t)a + b);
 }
-static uint8_t sat8(uint32_t v) { return v > 255U ? (uint8_t)255U : (uint8_t)v; }
+static uint8_t sat8(uint32_t v) { return (v > 255U) ? (uint8_t)255U : (uint8_t)v; }
 
 /* n task periods in joint cycles, within the table's range of that limit: a ratio the core
  * accepts must not give defaults that the drive then refuses (or that overflow). */
@@ -34,12 +39,13 @@ static uint16_t task_periods(const hdc_config *cfg, uint32_t n, uint16_t id)
 {
     const hdc_param_info *info = hdc_param_find(id);
     const uint32_t cycles = n * (uint32_t)cfg->joint_ratio;
-    uint32_t lo = 1U, hi = 0xFFFFU;
-    if (info != 0) {
+    uint32_t lo = 1U;
+    uint32_t hi = 0xFFFFU;
+    if (info != NULL) {
         lo = (uint32_t)info->min;
         hi = (uint32_t)info->max;
     }
-    return (uint16_t)(cycles < lo ? lo : cycles > hi ? hi : cycles);
+    return (uint16_t)((cycles < lo) ? lo : ((cycles > hi) ? hi : cycles));
 }
 
 void hdc_drive_default_limits(const hdc_config *cfg, hdc_drive_limits *limits)
@@ -55,7 +61,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
 {
     hdc_status st;
     unsigned i;
-    if (drive == 0 || cfg == 0 || limits == 0) {
+    if ((drive == NULL) || (cfg == NULL) || (limits == NULL)) {
         return HDC_E_NULL;
     }
     st = hdc_params_validate(cfg, limits);
@@ -79,7 +85,7 @@ hdc_status hdc_drive_init(hdc_drive *drive, const hdc_config *cfg, const hdc_dri
     (void)hdc_e2e_p02_tx_init(&drive->tx_param);
     (void)hdc_e2e_p02_tx_init(&drive->tx_trace_data);
     (void)hdc_e2e_p02_tx_init(&drive->tx_trace_status);
-    drive->store = 0;
+    drive->store = NULL;
     drive->store_origin = HDC_STORE_ORIGIN_NO_STORE;
     drive->store_sequence = 0U;
     hdc_trace_init(&drive->trace);
@@ -132,11 +138,12 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
     uint32_t sequence = 0U;
     hdc_store_status st;
     hdc_store_health health = HDC_STORE_HEALTH_EMPTY;
-    if (drive == 0 || (drive->state != HDC_DRIVE_BOOT && drive->state != HDC_DRIVE_ESTOP)) {
+    if ((drive == NULL)
+        || ((drive->state != HDC_DRIVE_BOOT) && (drive->state != HDC_DRIVE_ESTOP))) {
         return; /* booted already */
     }
     drive->store = store;
-    if (store != 0) {
+    if (store != NULL) {
         hdc_config cfg;
         hdc_drive_limits limits;
         hdc_params_defaults(&cfg, &limits);
@@ -144,26 +151,27 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
                                     &sequence, &health);
         if (st == HDC_STORE_OK) {
             const hdc_param_result r =
-                hdc_params_deserialise(payload, length, &cfg, &limits, 0, 0);
-            drive->store_origin = r != HDC_PARAM_OK ? HDC_STORE_ORIGIN_REJECTED
-                                  : health == HDC_STORE_HEALTH_RECOVERED
-                                      ? HDC_STORE_ORIGIN_RECOVERED
-                                      : HDC_STORE_ORIGIN_LOADED;
+                hdc_params_deserialise(payload, length, &cfg, &limits, NULL, NULL);
+            /* the cast keeps the nested ?: of the enum's type (MISRA 10.4) */
+            drive->store_origin = (r != HDC_PARAM_OK) ? HDC_STORE_ORIGIN_REJECTED
+                                  : (hdc_store_origin)((health == HDC_STORE_HEALTH_RECOVERED)
+                                                           ? HDC_STORE_ORIGIN_RECOVERED
+                                                           : HDC_STORE_ORIGIN_LOADED);
             drive->store_sequence = sequence;
         } else if (st == HDC_STORE_EMPTY) {
             /* erased: a new drive runs its defaults; damaged: defaults too, but the saved set
              * is lost and the drive must say so, not pass for a new one */
-            drive->store_origin = health == HDC_STORE_HEALTH_CORRUPT ? HDC_STORE_ORIGIN_CORRUPT
-                                                                   : HDC_STORE_ORIGIN_DEFAULTS;
+            drive->store_origin = (health == HDC_STORE_HEALTH_CORRUPT) ? HDC_STORE_ORIGIN_CORRUPT
+                                                                     : HDC_STORE_ORIGIN_DEFAULTS;
         } else {
             drive->store_origin = HDC_STORE_ORIGIN_REJECTED; /* unreadable: defaults */
         }
         drive->cfg = cfg;
         drive->limits = limits;
     }
-    if (drive->store_origin == HDC_STORE_ORIGIN_REJECTED
-        || drive->store_origin == HDC_STORE_ORIGIN_CORRUPT
-        || drive->store_origin == HDC_STORE_ORIGIN_RECOVERED) {
+    if ((drive->store_origin == HDC_STORE_ORIGIN_REJECTED)
+        || (drive->store_origin == HDC_STORE_ORIGIN_CORRUPT)
+        || (drive->store_origin == HDC_STORE_ORIGIN_RECOVERED)) {
         /* not the saved set, or maybe not the newest: no ARM until someone has looked
          * (CLEAR_FAULT, RESTORE_DEFAULTS or a good SAVE); the medium is left as it is */
         drive->fault_bits = (uint16_t)(drive->fault_bits | (uint16_t)HDC_FAULT_STORE);
@@ -181,7 +189,7 @@ void hdc_drive_boot(hdc_drive *drive, const hdc_flash *store)
 static void store_fault_answered(hdc_drive *drive)
 {
     drive->fault_bits = (uint16_t)(drive->fault_bits & (uint16_t)~(uint16_t)HDC_FAULT_STORE);
-    if (drive->state == HDC_DRIVE_FAULT && drive->fault_bits == 0U) {
+    if ((drive->state == HDC_DRIVE_FAULT) && (drive->fault_bits == 0U)) {
         drive->state = HDC_DRIVE_IDLE;
     }
 }
@@ -207,14 +215,14 @@ static void queue(hdc_drive *drive, uint32_t id, const uint8_t *data, uint8_t dl
     f->id = id;
     f->dlc = dlc;
     for (i = 0U; i < 8U; ++i) {
-        f->data[i] = i < dlc ? data[i] : 0U;
+        f->data[i] = (i < dlc) ? data[i] : 0U;
     }
     drive->tx_len++;
 }
 
 bool hdc_drive_pop_tx(hdc_drive *drive, hdc_can_frame *frame)
 {
-    if (drive == 0 || frame == 0 || drive->tx_len == 0U) {
+    if ((drive == NULL) || (frame == NULL) || (drive->tx_len == 0U)) {
         return false;
     }
     *frame = drive->txq[drive->tx_head];
@@ -229,8 +237,8 @@ static void protect_and_queue(hdc_drive *drive, uint32_t id, hdc_e2e_p02_tx_stat
                               uint8_t *data, int pack_result)
 {
     const hdc_e2e_p02_config_t *e2e = hdc_can_e2e_config(id);
-    if (e2e != 0 && pack_result == (int)e2e->length
-        && hdc_e2e_p02_protect(e2e, tx, data, e2e->length) == HDC_E2E_OK) {
+    if ((e2e != NULL) && (pack_result == (int)e2e->length)
+        && (hdc_e2e_p02_protect(e2e, tx, data, e2e->length) == HDC_E2E_OK)) {
         queue(drive, id, data, e2e->length);
     }
 }
@@ -244,10 +252,12 @@ static int16_t torque_raw(real_t tau, real_t limit)
 {
     const real_t lim = hdc_clamp(limit, HDC_R(0.0), TORQUE_WIRE_LIMIT);
     int16_t raw = hdc_can_torque_cmd_tau1_encode((float)hdc_clamp(tau, -lim, lim));
-    if ((double)raw * 0.02 > (double)lim) {
+    if (((double)raw * 0.02) > (double)lim) {
         raw = (int16_t)(raw - 1);
-    } else if ((double)raw * 0.02 < -(double)lim) {
+    } else if (((double)raw * 0.02) < -(double)lim) {
         raw = (int16_t)(raw + 1);
+    } else {
+        /* within the limit as it is */
     }
     return raw;
 }
@@ -312,7 +322,7 @@ static void feed_sm(hdc_drive *drive, hdc_drive_rx_stream stream, const hdc_e2e_
 {
     const bool stale = (st == HDC_E2E_REPEATED) || (st == HDC_E2E_WRONG_SEQUENCE);
     const bool armed = (drive->state == HDC_DRIVE_ARMED) || (drive->state == HDC_DRIVE_RUNNING);
-    if ((e2e != 0) && (e2e->sm.window_size != 0U) && !stale
+    if ((e2e != NULL) && (e2e->sm.window_size != 0U) && !stale
         && (hdc_e2e_sm_check(&e2e->sm, &drive->sm[stream], st) == HDC_E2E_SM_INVALID)
         && armed) {
         enter_fault(drive, stream_fault(stream));
@@ -409,7 +419,7 @@ static uint32_t request_number(const hdc_can_frame *frame, uint32_t sequence)
  * last accepted number, so a host that restarted resumes after it. */
 static bool refused_as_stale(hdc_e2e_status_t st)
 {
-    return st == HDC_E2E_REPEATED || st == HDC_E2E_WRONG_SEQUENCE;
+    return (st == HDC_E2E_REPEATED) || (st == HDC_E2E_WRONG_SEQUENCE);
 }
 
 static void reject_value(hdc_drive *drive)
@@ -420,25 +430,25 @@ static void reject_value(hdc_drive *drive)
 static bool streams_fresh(const hdc_drive *drive)
 {
     /* fresh, and trusted by their E2E state machines */
-    return drive->meas_missing_run == 0U && drive->force_age <= drive->limits.force_max_age
-           && drive->sm[HDC_RX_JOINT1].state == HDC_E2E_SM_VALID
-           && drive->sm[HDC_RX_JOINT2].state == HDC_E2E_SM_VALID
-           && drive->sm[HDC_RX_FORCE].state == HDC_E2E_SM_VALID;
+    return (drive->meas_missing_run == 0U) && (drive->force_age <= drive->limits.force_max_age)
+           && (drive->sm[HDC_RX_JOINT1].state == HDC_E2E_SM_VALID)
+           && (drive->sm[HDC_RX_JOINT2].state == HDC_E2E_SM_VALID)
+           && (drive->sm[HDC_RX_FORCE].state == HDC_E2E_SM_VALID);
 }
 
 /* The SYNC stream is trusted: VALID, or never heard (the drive is its own cycle master and
  * opens the cycles itself). */
 static bool sync_valid(const hdc_drive *drive)
 {
-    return drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_VALID
-           || drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_NODATA;
+    return (drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_VALID)
+           || (drive->sm[HDC_RX_SYNC].state == HDC_E2E_SM_NODATA);
 }
 
 /* What starting needs of the E2E state machines: the set-point it runs on trusted (VALID),
  * and the cycle master's SYNC (follower mode). */
 static bool start_streams_valid(const hdc_drive *drive)
 {
-    return drive->sm[HDC_RX_SETPOINT].state == HDC_E2E_SM_VALID && sync_valid(drive);
+    return (drive->sm[HDC_RX_SETPOINT].state == HDC_E2E_SM_VALID) && sync_valid(drive);
 }
 
 /* A START is refused at once when a stream it needs is known bad (its state machine INVALID);
@@ -492,12 +502,12 @@ static void sample_trace(hdc_drive *drive, const hdc_command *cmd)
 {
     float signals[HDC_TRACE_SIGNAL_COUNT];
     const hdc_trace_state before = drive->trace.state;
-    if (before != HDC_TRACE_WAITING && before != HDC_TRACE_RECORDING) {
+    if ((before != HDC_TRACE_WAITING) && (before != HDC_TRACE_RECORDING)) {
         return; /* nothing armed: the joint tick pays nothing */
     }
     hdc_drive_signals(drive, cmd, signals);
     hdc_trace_sample(&drive->trace, signals, (uint8_t)HDC_TRACE_SIGNAL_COUNT,
-                     drive->state == HDC_DRIVE_FAULT || drive->state == HDC_DRIVE_ESTOP);
+                     (drive->state == HDC_DRIVE_FAULT) || (drive->state == HDC_DRIVE_ESTOP));
     if (drive->trace.state == HDC_TRACE_DONE) {
         send_trace_status(drive, HDC_TRACE_OK);
     }
@@ -520,14 +530,14 @@ static void run_cycle(hdc_drive *drive)
     drive->setpoint_age = drive->setpoint_fresh ? (uint16_t)0U : sat_inc16(drive->setpoint_age);
     drive->meas_missing_run = joints_ok ? (uint16_t)0U : sat_inc16(drive->meas_missing_run);
 
-    if (drive->state == HDC_DRIVE_ARMED && drive->start_requested
-        && drive->start_age >= drive->limits.start_timeout) {
+    if ((drive->state == HDC_DRIVE_ARMED) && drive->start_requested
+        && (drive->start_age >= drive->limits.start_timeout)) {
         /* expired first: lost SYNC periods (on_sync) count, so no start condition met after
          * a gap can act on a START older than start_timeout */
         enter_fault(drive, (uint16_t)HDC_FAULT_START_EXPIRED);
-    } else if (drive->state == HDC_DRIVE_ARMED && drive->start_requested && task_cycle
-               && joints_ok && drive->force_age == 0U && drive->setpoint_valid
-               && drive->setpoint_age <= drive->limits.setpoint_max_age
+    } else if ((drive->state == HDC_DRIVE_ARMED) && drive->start_requested && task_cycle
+               && joints_ok && (drive->force_age == 0U) && drive->setpoint_valid
+               && (drive->setpoint_age <= drive->limits.setpoint_max_age)
                && start_streams_valid(drive)) {
         /* the controller starts on a task cycle from this cycle's measurement, with a
          * set-point no older than the running supervision accepts (a host need not send it
@@ -538,12 +548,14 @@ static void run_cycle(hdc_drive *drive)
         } else {
             enter_fault(drive, (uint16_t)HDC_FAULT_CONTROLLER);
         }
-    } else if (drive->state == HDC_DRIVE_ARMED && drive->start_requested) {
+    } else if ((drive->state == HDC_DRIVE_ARMED) && drive->start_requested) {
         /* a START is for now, not for whenever a set-point turns up: it expires, refused */
         drive->start_age = sat_inc16(drive->start_age);
         if (drive->start_age >= drive->limits.start_timeout) {
             enter_fault(drive, (uint16_t)HDC_FAULT_START_EXPIRED);
         }
+    } else {
+        /* no START waiting */
     }
     if (drive->state == HDC_DRIVE_RUNNING) {
         run_controller(drive, joints_ok, &cmd);
@@ -564,7 +576,7 @@ static void run_cycle(hdc_drive *drive)
 
 static void disarm(hdc_drive *drive)
 {
-    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {
+    if ((drive->state == HDC_DRIVE_ARMED) || (drive->state == HDC_DRIVE_RUNNING)) {
         drive->state = HDC_DRIVE_IDLE;
         drive->start_requested = false;
     }
@@ -585,7 +597,7 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
          * (another one sent more than 16 commands) must still be able to take the arm out of
          * control; replayed, it can only do what the operator's stop does. The reference does
          * not move (a stale DISARM cannot walk the numbering back). */
-        if (msg.command == HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE && refused_as_stale(st)) {
+        if ((msg.command == HDC_CAN_DRIVE_COMMAND_COMMAND_DISARM_CHOICE) && refused_as_stale(st)) {
             disarm(drive);
         }
         return;
@@ -596,11 +608,13 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
         disarm(drive);
         break;
     case HDC_CAN_DRIVE_COMMAND_COMMAND_ARM_CHOICE:
-        /* arming needs valid, fresh measurement streams and a trusted cycle master */
-        drive->command_refusal = drive->state != HDC_DRIVE_IDLE ? HDC_REFUSAL_STATE
-                                 : !streams_fresh(drive)        ? HDC_REFUSAL_MEASUREMENTS
-                                 : !sync_valid(drive)           ? HDC_REFUSAL_SYNC
-                                                                : HDC_REFUSAL_NONE;
+        /* arming needs valid, fresh measurement streams and a trusted cycle master (the
+         * casts keep each nested ?: of the enum's type, MISRA 10.4) */
+        drive->command_refusal =
+            (drive->state != HDC_DRIVE_IDLE) ? HDC_REFUSAL_STATE
+            : (hdc_drive_refusal)(!streams_fresh(drive) ? HDC_REFUSAL_MEASUREMENTS
+                                  : (hdc_drive_refusal)(!sync_valid(drive) ? HDC_REFUSAL_SYNC
+                                                                           : HDC_REFUSAL_NONE));
         if (drive->command_refusal == HDC_REFUSAL_NONE) {
             drive->state = HDC_DRIVE_ARMED;
         } else {
@@ -610,8 +624,8 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
     case HDC_CAN_DRIVE_COMMAND_COMMAND_START_CHOICE:
         /* the set-point stream (and SYNC) must be trusted by their state machines; run_cycle
          * checks them again when it starts */
-        drive->command_refusal = drive->state != HDC_DRIVE_ARMED ? HDC_REFUSAL_STATE
-                                                                 : start_refusal(drive);
+        drive->command_refusal = (drive->state != HDC_DRIVE_ARMED) ? HDC_REFUSAL_STATE
+                                                                   : start_refusal(drive);
         if (drive->command_refusal == HDC_REFUSAL_NONE) {
             drive->start_requested = true;
             drive->start_age = 0U; /* a new request waits its own start_timeout */
@@ -620,7 +634,7 @@ static void on_command(hdc_drive *drive, const hdc_can_frame *frame)
         }
         break;
     case HDC_CAN_DRIVE_COMMAND_COMMAND_CLEAR_FAULT_CHOICE:
-        if (drive->state == HDC_DRIVE_FAULT || drive->state == HDC_DRIVE_ESTOP) {
+        if ((drive->state == HDC_DRIVE_FAULT) || (drive->state == HDC_DRIVE_ESTOP)) {
             drive->state = HDC_DRIVE_IDLE;
             drive->fault_bits = 0U;
         }
@@ -742,8 +756,9 @@ static void on_sync(hdc_drive *drive, const hdc_can_frame *frame)
 
 static void on_joint(hdc_drive *drive, unsigned joint, const hdc_can_frame *frame)
 {
-    const hdc_drive_rx_stream stream = joint == 0U ? HDC_RX_JOINT1 : HDC_RX_JOINT2;
-    real_t q, qd;
+    const hdc_drive_rx_stream stream = (joint == 0U) ? HDC_RX_JOINT1 : HDC_RX_JOINT2;
+    real_t q;
+    real_t qd;
     uint16_t cycle = 0U;
     if (!accept_cycle(drive, stream, frame, &cycle)) {
         return;
@@ -778,7 +793,8 @@ static void on_joint(hdc_drive *drive, unsigned joint, const hdc_can_frame *fram
 static void on_force(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_force_meas_t m;
-    real_t fx, fy;
+    real_t fx;
+    real_t fy;
     uint16_t cycle = 0U;
     if (!accept_cycle(drive, HDC_RX_FORCE, frame, &cycle)) {
         return;
@@ -802,14 +818,15 @@ static void on_force(hdc_drive *drive, const hdc_can_frame *frame)
 static void on_setpoint(hdc_drive *drive, const hdc_can_frame *frame)
 {
     struct hdc_can_task_setpoint_t m;
-    real_t f_d, v_d;
+    real_t f_d;
+    real_t v_d;
     unsigned i;
     uint16_t cycle = 0U;
     if (!accept_cycle(drive, HDC_RX_SETPOINT, frame, &cycle)) {
         return; /* its own cycle is in the frame: a host need not be real time */
     }
-    if (hdc_can_task_setpoint_unpack(&m, frame->data, frame->dlc) != 0
-        || m.force_axes != drive->cfg.force_axes) {
+    if ((hdc_can_task_setpoint_unpack(&m, frame->data, frame->dlc) != 0)
+        || (m.force_axes != drive->cfg.force_axes)) {
         reject_value(drive); /* a selection change needs a reconfiguration, not a frame */
         return;
     }
@@ -858,8 +875,8 @@ static void send_param_response(hdc_drive *drive, hdc_param_result status, uint1
  * a flash erase may stall the CPU: never while running). */
 static bool settings_unlocked(const hdc_drive *drive)
 {
-    return drive->state == HDC_DRIVE_IDLE || drive->state == HDC_DRIVE_FAULT
-           || drive->state == HDC_DRIVE_ESTOP;
+    return (drive->state == HDC_DRIVE_IDLE) || (drive->state == HDC_DRIVE_FAULT)
+           || (drive->state == HDC_DRIVE_ESTOP);
 }
 
 /* The DBC's E2E windows as the drive was built with them (the generated configuration). */
@@ -869,7 +886,7 @@ static bool read_e2e_info(uint16_t id, float *value)
     const hdc_e2e_p02_config_t *joint = hdc_can_e2e_config(HDC_CAN_ID_JOINT1_MEAS);
     const hdc_e2e_p02_config_t *task = hdc_can_e2e_config(HDC_CAN_ID_FORCE_MEAS);
     uint8_t v;
-    if (request == 0 || joint == 0 || task == 0) {
+    if ((request == NULL) || (joint == NULL) || (task == NULL)) {
         return false; /* cannot happen: the generated table holds every frame */
     }
     switch (id) {
@@ -943,13 +960,13 @@ static void param_write(hdc_drive *drive, uint16_t id, float value)
     hdc_status why = HDC_OK;
     hdc_param_result r;
     float now = 0.0f;
-    if (info != 0 && (info->flags & (uint8_t)HDC_PARAM_FLAG_LIVE) == 0U
+    if ((info != NULL) && ((info->flags & (uint8_t)HDC_PARAM_FLAG_LIVE) == 0U)
         && !settings_unlocked(drive)) {
         send_param_response(drive, HDC_PARAM_E_STATE, id, 0.0f);
         return;
     }
     r = hdc_params_write(&drive->cfg, &drive->limits, id, value, &why);
-    if (r == HDC_PARAM_OK && drive->state == HDC_DRIVE_RUNNING) {
+    if ((r == HDC_PARAM_OK) && (drive->state == HDC_DRIVE_RUNNING)) {
         /* a live gain reaches the running controller now, its state kept */
         why = hdc_controller_retune(&drive->ctl, &drive->cfg);
         if (why != HDC_OK) {
@@ -962,7 +979,7 @@ static void param_write(hdc_drive *drive, uint16_t id, float value)
         send_param_response(drive, r, id, now);
     } else {
         /* E_CONFIG carries the core's reason code (hdc_status) in the value */
-        send_param_response(drive, r, id, r == HDC_PARAM_E_CONFIG ? (float)why : 0.0f);
+        send_param_response(drive, r, id, (r == HDC_PARAM_E_CONFIG) ? (float)why : 0.0f);
     }
 }
 
@@ -975,7 +992,7 @@ static void param_save(hdc_drive *drive)
         send_param_response(drive, HDC_PARAM_E_STATE, 0U, 0.0f);
         return;
     }
-    if (drive->store == 0) {
+    if (drive->store == NULL) {
         send_param_response(drive, HDC_PARAM_E_STORAGE, 0U, PARAM_NO_STORE);
         return;
     }
@@ -1061,7 +1078,8 @@ static bool take_trace_grant(hdc_drive *drive, hdc_drive_rx_stream stream,
     const hdc_e2e_status_t st = hdc_e2e_p02_check(hdc_can_e2e_config(frame->id),
                                                   &drive->rx[stream], frame->data, frame->dlc);
     const bool granted = drive->trace_granted;
-    if (!hdc_e2e_status_usable(st) && st != HDC_E2E_REPEATED && st != HDC_E2E_WRONG_SEQUENCE) {
+    if (!hdc_e2e_status_usable(st) && (st != HDC_E2E_REPEATED)
+        && (st != HDC_E2E_WRONG_SEQUENCE)) {
         drive->e2e_errors = sat_inc32(drive->e2e_errors); /* corrupted: not answered */
         return false;
     }
@@ -1090,7 +1108,7 @@ static void on_trace_config(hdc_drive *drive, const hdc_can_frame *frame)
     signal[3] = msg.signal4;
     {
         unsigned i;
-        for (i = 0U; i < msg.channels && i < (unsigned)HDC_TRACE_CHANNELS; ++i) {
+        for (i = 0U; (i < msg.channels) && (i < (unsigned)HDC_TRACE_CHANNELS); ++i) {
             if (signal[i] >= (uint8_t)HDC_TRACE_SIGNAL_COUNT) {
                 send_trace_status(drive, HDC_TRACE_E_ARG); /* not a signal of this drive */
                 return;
@@ -1112,8 +1130,8 @@ static void on_trace_trigger(hdc_drive *drive, const hdc_can_frame *frame)
         reject_value(drive);
         return;
     }
-    if (msg.source >= (uint8_t)HDC_TRACE_SIGNAL_COUNT || msg.pretrigger > 99U
-        || drive->trace.channels == 0U) {
+    if ((msg.source >= (uint8_t)HDC_TRACE_SIGNAL_COUNT) || (msg.pretrigger > 99U)
+        || (drive->trace.channels == 0U)) {
         send_trace_status(drive, HDC_TRACE_E_ARG);
         return;
     }
@@ -1168,7 +1186,7 @@ static void on_trace_read(hdc_drive *drive, const hdc_can_frame *frame)
         for (i = 0U; i < count; ++i) {
             const uint32_t index = (uint32_t)msg.start + i;
             float v = 0.0f;
-            const hdc_trace_result r = index > 0xFFFFU
+            const hdc_trace_result r = (index > 0xFFFFU)
                                            ? HDC_TRACE_E_NO_DATA
                                            : hdc_trace_read(&drive->trace, (uint16_t)index, &v);
             if (r != HDC_TRACE_OK) {
@@ -1187,14 +1205,14 @@ static void on_trace_read(hdc_drive *drive, const hdc_can_frame *frame)
 
 void hdc_drive_receive(hdc_drive *drive, const hdc_can_frame *frame)
 {
-    if (drive == 0 || frame == 0) {
+    if ((drive == NULL) || (frame == NULL)) {
         return;
     }
     if (frame->dlc > 8U) {
         reject_value(drive);
         return;
     }
-    if (drive->state == HDC_DRIVE_BOOT && frame->id != (uint32_t)HDC_CAN_ID_EMERGENCY_STOP) {
+    if ((drive->state == HDC_DRIVE_BOOT) && (frame->id != (uint32_t)HDC_CAN_ID_EMERGENCY_STOP)) {
         return; /* nothing is heard before the parameters are in, but a stop */
     }
     switch (frame->id) {
@@ -1244,7 +1262,7 @@ void hdc_drive_open_cycle(hdc_drive *drive)
 {
     struct hdc_can_sync_t msg;
     uint8_t data[HDC_CAN_SYNC_LENGTH];
-    if (drive == 0) {
+    if (drive == NULL) {
         return;
     }
     drive->cycle = drive->cycle_known
@@ -1265,7 +1283,7 @@ void hdc_drive_open_cycle(hdc_drive *drive)
 
 void hdc_drive_close_cycle(hdc_drive *drive)
 {
-    if (drive != 0 && drive->cycle_known) {
+    if ((drive != NULL) && drive->cycle_known) {
         if (!joints_of_cycle(drive)) {
             drive->deadline_misses = sat_inc32(drive->deadline_misses);
         }
@@ -1276,12 +1294,12 @@ void hdc_drive_close_cycle(hdc_drive *drive)
 
 bool hdc_drive_cycle_complete(const hdc_drive *drive)
 {
-    return drive != 0 && joints_of_cycle(drive);
+    return (drive != NULL) && joints_of_cycle(drive);
 }
 
 void hdc_drive_shutdown(hdc_drive *drive)
 {
-    if (drive != 0) {
+    if (drive != NULL) {
         drive->state = HDC_DRIVE_IDLE;
         drive->start_requested = false;
         send_torque(drive, ZERO_TAU);
@@ -1290,7 +1308,7 @@ void hdc_drive_shutdown(hdc_drive *drive)
 
 void hdc_drive_sync_timeout(hdc_drive *drive)
 {
-    if (drive == 0) {
+    if (drive == NULL) {
         return;
     }
     if (drive->state == HDC_DRIVE_BOOT) {
@@ -1302,8 +1320,8 @@ void hdc_drive_sync_timeout(hdc_drive *drive)
         drive->heartbeat_run = 0U;
         send_status(drive); /* the idle heartbeat */
     }
-    if (drive->sync_missing_run >= drive->limits.sync_timeout_cycles
-        && (drive->state == HDC_DRIVE_RUNNING || drive->state == HDC_DRIVE_ARMED)) {
+    if ((drive->sync_missing_run >= drive->limits.sync_timeout_cycles)
+        && ((drive->state == HDC_DRIVE_RUNNING) || (drive->state == HDC_DRIVE_ARMED))) {
         enter_fault(drive, (uint16_t)HDC_FAULT_SYNC_LOST);
         send_torque(drive, ZERO_TAU); /* tell the power stage: zero */
     }
@@ -1311,9 +1329,9 @@ void hdc_drive_sync_timeout(hdc_drive *drive)
 
 void hdc_drive_report_tick_time(hdc_drive *drive, uint32_t ns)
 {
-    if (drive != 0) {
+    if (drive != NULL) {
         const uint32_t units = ns / 100U;
-        const uint16_t t = units > 0xFFFFU ? (uint16_t)0xFFFFU : (uint16_t)units;
+        const uint16_t t = (units > 0xFFFFU) ? (uint16_t)0xFFFFU : (uint16_t)units;
         if (t > drive->joint_tick_time) { /* the worst case is what a deadline cares about */
             drive->joint_tick_time = t;
         }

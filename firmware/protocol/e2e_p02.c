@@ -10,7 +10,7 @@ enum {
 
 static uint32_t saturating_add(uint32_t a, uint32_t b)
 {
-    return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
+    return (a > (UINT32_MAX - b)) ? UINT32_MAX : (a + b);
 }
 
 /* A cycle-bound stream's window: a carried cycle fits the frame after the header and may be
@@ -39,13 +39,14 @@ static bool config_valid(const hdc_e2e_p02_config_t *config)
 {
     /* a request window must stay below half the wire's number space (2^(bits + 4)): else an
      * older frame and a newer one could carry the same wire number */
-    return config != NULL && config->length >= (uint8_t)HDC_E2E_P02_MIN_LENGTH &&
-           config->length <= (uint8_t)HDC_E2E_P02_MAX_LENGTH && config->max_delta_counter >= 1u &&
-           config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT &&
-           config->sequence_bits <= (uint8_t)HDC_E2E_P02_MAX_SEQUENCE_BITS &&
-           (config->sequence_bits == 0u ||
-            (config->max_delta_sequence >= 1u &&
-             (uint32_t)config->max_delta_sequence < (1ul << (config->sequence_bits + 3u)))) &&
+    return (config != NULL) && (config->length >= (uint8_t)HDC_E2E_P02_MIN_LENGTH) &&
+           (config->length <= (uint8_t)HDC_E2E_P02_MAX_LENGTH) &&
+           (config->max_delta_counter >= 1u) &&
+           (config->max_delta_counter <= (uint8_t)HDC_E2E_P02_MAX_DELTA_LIMIT) &&
+           (config->sequence_bits <= (uint8_t)HDC_E2E_P02_MAX_SEQUENCE_BITS) &&
+           ((config->sequence_bits == 0u) ||
+            ((config->max_delta_sequence >= 1u) &&
+             ((uint32_t)config->max_delta_sequence < (1UL << (config->sequence_bits + 3u))))) &&
            cycle_config_valid(config);
 }
 
@@ -65,16 +66,14 @@ uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
     /* Bitwise rather than a 256-byte table: at most 9 bytes per frame and a few frames
      * per millisecond, so the few microseconds saved are not worth a table to verify. */
     uint8_t crc = is_first_call ? CRC8H2F_INIT : (uint8_t)(start_value ^ CRC8H2F_XOR);
+    const size_t n = (data == NULL) ? 0u : length;
     size_t i;
-    if (data == NULL) {
-        length = 0u;
-    }
-    for (i = 0u; i < length; ++i) {
+    for (i = 0u; i < n; ++i) {
         unsigned bit;
         crc ^= data[i];
         for (bit = 0u; bit < 8u; ++bit) {
-            crc = (crc & 0x80u) != 0u ? (uint8_t)((uint8_t)(crc << 1) ^ CRC8H2F_POLY)
-                                      : (uint8_t)(crc << 1);
+            crc = ((crc & 0x80u) != 0u) ? (uint8_t)((uint8_t)(crc << 1) ^ CRC8H2F_POLY)
+                                        : (uint8_t)(crc << 1);
         }
     }
     return (uint8_t)(crc ^ CRC8H2F_XOR);
@@ -83,7 +82,7 @@ uint8_t hdc_e2e_crc8h2f(const uint8_t *data, size_t length, uint8_t start_value,
 hdc_e2e_status_t hdc_e2e_p02_compute_crc(const hdc_e2e_p02_config_t *config,
                                          const uint8_t *frame, size_t length, uint8_t *crc)
 {
-    if (!config_valid(config) || frame == NULL || crc == NULL) {
+    if (!config_valid(config) || (frame == NULL) || (crc == NULL)) {
         return HDC_E2E_BAD_ARGUMENT;
     }
     if (length != config->length) {
@@ -111,14 +110,16 @@ hdc_e2e_status_t hdc_e2e_p02_protect(const hdc_e2e_p02_config_t *config,
     uint8_t crc = 0u;
     uint8_t old_byte1;
     hdc_e2e_status_t status;
-    if (state == NULL || frame == NULL || !config_valid(config) || config->cycle_bound != 0u) {
+    if ((state == NULL) || (frame == NULL) || !config_valid(config) ||
+        (config->cycle_bound != 0u)) {
         return HDC_E2E_BAD_ARGUMENT;
     }
     if (length != config->length) {
         return HDC_E2E_BAD_LENGTH;
     }
     old_byte1 = frame[1];
-    frame[1] = (uint8_t)((frame[1] & (uint8_t)~COUNTER_MASK) | (state->counter & COUNTER_MASK));
+    frame[1] = (uint8_t)((frame[1] & (uint8_t)~(uint8_t)COUNTER_MASK) |
+                         (state->counter & COUNTER_MASK));
     status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
     if (status != HDC_E2E_OK) {
         /* Cannot happen after the checks above; kept so a future check cannot leave a
@@ -151,9 +152,9 @@ hdc_e2e_status_t hdc_e2e_p02_rx_init(hdc_e2e_p02_rx_state_t *state)
 
 static bool status_is_error(hdc_e2e_status_t status)
 {
-    return status == HDC_E2E_WRONG_CRC || status == HDC_E2E_REPEATED ||
-           status == HDC_E2E_WRONG_SEQUENCE || status == HDC_E2E_BAD_LENGTH ||
-           status == HDC_E2E_BAD_ARGUMENT;
+    return (status == HDC_E2E_WRONG_CRC) || (status == HDC_E2E_REPEATED) ||
+           (status == HDC_E2E_WRONG_SEQUENCE) || (status == HDC_E2E_BAD_LENGTH) ||
+           (status == HDC_E2E_BAD_ARGUMENT);
 }
 
 static hdc_e2e_status_t record(hdc_e2e_p02_rx_state_t *state, hdc_e2e_status_t status)
@@ -206,7 +207,7 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
     if (state == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
-    if (frame == NULL || !config_valid(config) || config->cycle_bound != 0u) {
+    if ((frame == NULL) || !config_valid(config) || (config->cycle_bound != 0u)) {
         return record(state, HDC_E2E_BAD_ARGUMENT);
     }
     status = hdc_e2e_p02_compute_crc(config, frame, length, &crc);
@@ -219,7 +220,7 @@ hdc_e2e_status_t hdc_e2e_p02_check(const hdc_e2e_p02_config_t *config,
     return record(state, sequence_status(config, state, (uint8_t)(frame[1] & COUNTER_MASK)));
 }
 
-enum { NUMBER_MASK = (1l << HDC_E2E_P02_REQUEST_NUMBER_BITS) - 1l };
+enum { NUMBER_MASK = (1UL << (uint32_t)HDC_E2E_P02_REQUEST_NUMBER_BITS) - 1UL };
 
 /* The data ID XOR of a full request number: the low byte of its epoch. */
 static uint8_t epoch_xor(const hdc_e2e_p02_config_t *config, uint32_t number)
@@ -238,7 +239,7 @@ static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
                                        size_t length, uint32_t wire)
 {
     /* sequence_bits <= 16 (config_valid): the wire's part has at most 20 bits */
-    const uint32_t span = 1ul << (config->sequence_bits + 4u);
+    const uint32_t span = 1UL << (config->sequence_bits + 4u);
     const uint32_t delta = (wire - state->last_request) & (span - 1u);
     const uint32_t ahead = (state->last_request + delta) & (uint32_t)NUMBER_MASK;
     const uint32_t behind = (ahead - span) & (uint32_t)NUMBER_MASK;
@@ -253,8 +254,8 @@ static hdc_e2e_status_t request_status(const hdc_e2e_p02_config_t *config,
     if (crc_with(config, frame, length, epoch_xor(config, ahead)) != frame[0]) {
         /* not of the epoch it would be new in: a frame from an earlier wrap, or from a host
          * at epoch 0 that has not learnt the drive's number, is good but stale */
-        return crc_with(config, frame, length, epoch_xor(config, behind)) == frame[0] ||
-                       crc_with(config, frame, length, 0u) == frame[0]
+        return ((crc_with(config, frame, length, epoch_xor(config, behind)) == frame[0]) ||
+                (crc_with(config, frame, length, 0u) == frame[0]))
                    ? HDC_E2E_WRONG_SEQUENCE
                    : HDC_E2E_WRONG_CRC;
     }
@@ -279,7 +280,7 @@ hdc_e2e_status_t hdc_e2e_p02_check_request(const hdc_e2e_p02_config_t *config,
     if (state == NULL) {
         return HDC_E2E_BAD_ARGUMENT;
     }
-    if (frame == NULL || !config_valid(config) || config->sequence_bits == 0u ||
+    if ((frame == NULL) || !config_valid(config) || (config->sequence_bits == 0u) ||
         (sequence >> config->sequence_bits) != 0u) {
         return record(state, HDC_E2E_BAD_ARGUMENT);
     }
@@ -430,7 +431,8 @@ hdc_e2e_status_t hdc_e2e_p02_check_no_new_data(hdc_e2e_p02_rx_state_t *state)
 
 bool hdc_e2e_status_usable(hdc_e2e_status_t status)
 {
-    return status == HDC_E2E_OK || status == HDC_E2E_OK_SOME_LOST || status == HDC_E2E_INITIAL;
+    return (status == HDC_E2E_OK) || (status == HDC_E2E_OK_SOME_LOST) ||
+           (status == HDC_E2E_INITIAL);
 }
 
 hdc_e2e_status_t hdc_e2e_sm_init(hdc_e2e_sm_check_state_t *state)
@@ -456,8 +458,8 @@ static uint8_t sm_class(hdc_e2e_status_t status)
     if (hdc_e2e_status_usable(status)) {
         return (uint8_t)SM_OK; /* INITIAL included: the drive uses that frame */
     }
-    if (status == HDC_E2E_WRONG_CRC || status == HDC_E2E_BAD_LENGTH ||
-        status == HDC_E2E_BAD_ARGUMENT) {
+    if ((status == HDC_E2E_WRONG_CRC) || (status == HDC_E2E_BAD_LENGTH) ||
+        (status == HDC_E2E_BAD_ARGUMENT)) {
         return (uint8_t)SM_ERROR;
     }
     return (uint8_t)SM_NEITHER;
@@ -465,16 +467,16 @@ static uint8_t sm_class(hdc_e2e_status_t status)
 
 static bool sm_config_valid(const hdc_e2e_sm_config_t *config)
 {
-    return config != NULL && config->window_size >= 1u &&
-           config->window_size <= (uint8_t)HDC_E2E_SM_MAX_WINDOW;
+    return (config != NULL) && (config->window_size >= 1u) &&
+           (config->window_size <= (uint8_t)HDC_E2E_SM_MAX_WINDOW);
 }
 
 hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
                                     hdc_e2e_sm_check_state_t *state, hdc_e2e_status_t status)
 {
     uint8_t cls;
-    if (state == NULL || !sm_config_valid(config) || state->top >= config->window_size ||
-        (unsigned)state->state > (unsigned)HDC_E2E_SM_INVALID) {
+    if ((state == NULL) || !sm_config_valid(config) || (state->top >= config->window_size) ||
+        ((unsigned)state->state > (unsigned)HDC_E2E_SM_INVALID)) {
         return HDC_E2E_SM_DEINIT;
     }
     if (state->state == HDC_E2E_SM_NODATA) {
@@ -485,9 +487,9 @@ hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
     }
     /* the window: the oldest result leaves, this one enters */
     cls = state->window[state->top];
-    if (cls == (uint8_t)SM_OK && state->ok_count > 0u) {
+    if ((cls == (uint8_t)SM_OK) && (state->ok_count > 0u)) {
         state->ok_count--;
-    } else if (cls == (uint8_t)SM_ERROR && state->error_count > 0u) {
+    } else if ((cls == (uint8_t)SM_ERROR) && (state->error_count > 0u)) {
         state->error_count--;
     } else {
         /* an empty or neutral slot */
@@ -504,8 +506,8 @@ hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
     state->top = (uint8_t)((state->top + 1u) % config->window_size);
     switch (state->state) {
     case HDC_E2E_SM_INIT:
-        if (state->error_count <= config->max_error_init &&
-            state->ok_count >= config->min_ok_init) {
+        if ((state->error_count <= config->max_error_init) &&
+            (state->ok_count >= config->min_ok_init)) {
             state->state = HDC_E2E_SM_VALID;
         } else if (state->error_count > config->max_error_init) {
             state->state = HDC_E2E_SM_INVALID;
@@ -514,14 +516,14 @@ hdc_e2e_sm_state_t hdc_e2e_sm_check(const hdc_e2e_sm_config_t *config,
         }
         break;
     case HDC_E2E_SM_VALID:
-        if (state->error_count > config->max_error_valid ||
-            state->ok_count < config->min_ok_valid) {
+        if ((state->error_count > config->max_error_valid) ||
+            (state->ok_count < config->min_ok_valid)) {
             state->state = HDC_E2E_SM_INVALID;
         }
         break;
     default: /* INVALID */
-        if (state->error_count <= config->max_error_invalid &&
-            state->ok_count >= config->min_ok_invalid) {
+        if ((state->error_count <= config->max_error_invalid) &&
+            (state->ok_count >= config->min_ok_invalid)) {
             state->state = HDC_E2E_SM_VALID;
         }
         break;

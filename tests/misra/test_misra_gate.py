@@ -1,6 +1,6 @@
 """The MISRA gate (tools/misra/misra_gate.py) catches what it is there for: a violation planted
 in a copy of the firmware (an assignment in a condition and a goto in a clean file, a
-precedence finding in a header, one more in a file of the baseline) fails the gate, which
+precedence finding in a header, one more than a baseline records) fails the gate, which
 names each one as file:line:rule; the deviations and the baseline it reads are well-formed; its verdict logic
 is exact. The tests that run cppcheck skip without it (CI installs Debian's cppcheck 2.10,
 which brings the misra addon: apt-get install cppcheck)."""
@@ -46,13 +46,20 @@ CLEAN_HEADER = "firmware/core/include/hdc/trig.h"
 PLANT_HEADER = """
 static inline int hdc_misra_planted_inline(int a, int b) { return a + a * b; } /* planted: 12.1 */
 """
-# Planted in a file of the baseline: one precedence finding more than it records (12.1).
+# Planted in a file of the baseline: one precedence finding more than it records (12.1). The
+# planted run's baseline records one more 12.1 there than the real one (drive.c has none left),
+# and two are planted.
 BASELINE_FILE = "firmware/drive/drive.c"
 PLANT_BASELINE = """
 int hdc_misra_planted_precedence(int a, int b, int c);
 int hdc_misra_planted_precedence(int a, int b, int c)
 {
     return a + b * c; /* planted: 12.1 */
+}
+int hdc_misra_planted_precedence2(int a, int b, int c);
+int hdc_misra_planted_precedence2(int a, int b, int c)
+{
+    return a * b + c; /* planted: 12.1-recorded */
 }
 """
 
@@ -222,9 +229,10 @@ needs_cppcheck = pytest.mark.skipif(
            "misra addon; CI installs it)")
 
 
-def run_gate(root: Path, build_dir: Path, out: Path,
-             capsys: pytest.CaptureFixture[str]) -> tuple[int, dict[str, object], str]:
-    rc = gate.main(["--root", str(root), "--build-dir", str(build_dir), "--json", str(out)])
+def run_gate(root: Path, build_dir: Path, out: Path, capsys: pytest.CaptureFixture[str],
+             baseline: Path | None = None) -> tuple[int, dict[str, object], str]:
+    rc = gate.main(["--root", str(root), "--build-dir", str(build_dir), "--json", str(out),
+                    *(["--baseline", str(baseline)] if baseline is not None else [])])
     text = capsys.readouterr().out
     assert rc in (0, 1), f"the gate could not check (exit {rc}):\n{text}"
     return rc, json.loads(out.read_text()), text
@@ -269,13 +277,18 @@ def test_the_gate_fails_on_a_planted_violation_and_names_it(
     at_header = plant(header, PLANT_HEADER)
     header.write_text(header.read_text() + "\n" + guarded[end:])
     at_baseline = plant(root / BASELINE_FILE, PLANT_BASELINE)
-    rc, planted, text = run_gate(root, build_dir, tmp_path / "planted.json", capsys)
+    recorded = gate.load_baseline(gate.BASELINE)
+    recorded[(BASELINE_FILE, "12.1")] += 1
+    baseline = tmp_path / "baseline.txt"
+    baseline.write_text(gate.format_baseline(recorded))
+    rc, planted, text = run_gate(root, build_dir, tmp_path / "planted.json", capsys, baseline)
 
     assert rc == 1 and planted["passed"] is False, text
     found = new_where(planted) - new_where(clean)
     expected = {f"{CLEAN_FILE}:{at['13.4']}:13.4", f"{CLEAN_FILE}:{at['15.1']}:15.1",
                 f"{CLEAN_HEADER}:{at_header['12.1']}:12.1",
-                f"{BASELINE_FILE}:{at_baseline['12.1']}:12.1"}
+                f"{BASELINE_FILE}:{at_baseline['12.1']}:12.1",
+                f"{BASELINE_FILE}:{at_baseline['12.1-recorded']}:12.1"}
     assert expected <= new_where(planted), f"not named: {expected - new_where(planted)}\n{text}"
     for where in expected:
         assert where in text, f"{where} missing from the report:\n{text}"

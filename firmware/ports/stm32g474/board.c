@@ -68,7 +68,8 @@ static void short_delay(uint32_t loops)
 hdc_g4_clock_source hdc_g4_clock_init(void)
 {
     hdc_g4_clock_source source = HDC_G4_CLOCK_HSE;
-    uint32_t m, src;
+    uint32_t m;
+    uint32_t src;
 
     RCC->APB1ENR1 |= HDC_RCC_APB1ENR1_PWREN;
     (void)RCC->APB1ENR1; /* the write reaches the bus before PWR is touched */
@@ -89,12 +90,12 @@ hdc_g4_clock_source hdc_g4_clock_init(void)
     RCC->CR |= HDC_RCC_CR_HSEON;
     if (wait_set(&RCC->CR, HDC_RCC_CR_HSERDY, HDC_RCC_CR_HSERDY)) {
         m = HDC_G4_HSE_HZ / PLL_INPUT_HZ;
-        src = HDC_RCC_PLLCFGR_SRC_HSE;
+        src = (uint32_t)HDC_RCC_PLLCFGR_SRC_HSE;
     } else {
         RCC->CR &= ~HDC_RCC_CR_HSEON;
         source = HDC_G4_CLOCK_HSI16;
         m = 16000000UL / PLL_INPUT_HZ;
-        src = HDC_RCC_PLLCFGR_SRC_HSI16;
+        src = (uint32_t)HDC_RCC_PLLCFGR_SRC_HSI16;
     }
     /* The PLL is off after reset (RCC registers reset with the core); PLLR = /2 */
     RCC->PLLCFGR = src | ((m - 1UL) << HDC_RCC_PLLCFGR_PLLM_POS) |
@@ -131,7 +132,7 @@ void hdc_g4_can_board_init(void)
 
 bool hdc_g4_joint_timer_start(uint32_t period_us)
 {
-    if (period_us == 0U || period_us > 65535U) {
+    if ((period_us == 0U) || (period_us > 65535U)) {
         return false;
     }
     RCC->APB1ENR1 |= HDC_RCC_APB1ENR1_TIM6EN;
@@ -161,7 +162,7 @@ void hdc_g4_joint_timer_ack(void)
 bool hdc_g4_watchdog_start(uint32_t timeout_ms)
 {
     uint32_t n;
-    if (timeout_ms < 2U || timeout_ms > 4095U) {
+    if ((timeout_ms < 2U) || (timeout_ms > 4095U)) {
         return false;
     }
     /* RM0440 41.3.2: start (also starts the LSI), unlock PR/RLR, prescaler /32 (LSI 32 kHz
@@ -214,7 +215,7 @@ void hdc_g4_irq_enable(uint32_t irq, uint32_t priority)
         return;
     }
     NVIC_IPR[irq] = (uint8_t)((priority & 0xFU) << (8U - NVIC_PRIO_BITS));
-    NVIC_ISER[irq / 32U] = 1UL << (irq % 32U);
+    NVIC_ISER[irq / 32U] = (uint32_t)1U << (irq % 32U);
 }
 
 void hdc_g4_irq_disable_all(void)

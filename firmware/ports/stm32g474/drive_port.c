@@ -13,23 +13,22 @@
 #define MAX_JOINT_PERIOD_US 40000U  /* 1.5 periods must fit TIM6's 16-bit counter at 1 MHz */
 #define RX_PER_POLL ((uint32_t)HDC_FDCAN_RX_RING)
 
-/* What the drive handles in hdc_drive_receive (drive.c): the acceptance filters pass these
- * and nothing else (tests/stm32 checks the list against drive.c's switch). */
-static const uint16_t DRIVE_RX_IDS[] = {
-    HDC_CAN_EMERGENCY_STOP_FRAME_ID, HDC_CAN_DRIVE_COMMAND_FRAME_ID, HDC_CAN_SYNC_FRAME_ID,
-    HDC_CAN_JOINT1_MEAS_FRAME_ID,    HDC_CAN_JOINT2_MEAS_FRAME_ID,   HDC_CAN_FORCE_MEAS_FRAME_ID,
-    HDC_CAN_TASK_SETPOINT_FRAME_ID,  HDC_CAN_PARAM_REQUEST_FRAME_ID, HDC_CAN_TRACE_CONFIG_FRAME_ID,
-    HDC_CAN_TRACE_TRIGGER_FRAME_ID,  HDC_CAN_TRACE_READ_FRAME_ID};
-
 const uint16_t *hdc_g4_drive_rx_ids(uint8_t *count)
 {
+    /* What the drive handles in hdc_drive_receive (drive.c): the acceptance filters pass these
+     * and nothing else (tests/stm32 checks the list against drive.c's switch). */
+    static const uint16_t DRIVE_RX_IDS[] = {
+        HDC_CAN_EMERGENCY_STOP_FRAME_ID, HDC_CAN_DRIVE_COMMAND_FRAME_ID, HDC_CAN_SYNC_FRAME_ID,
+        HDC_CAN_JOINT1_MEAS_FRAME_ID,    HDC_CAN_JOINT2_MEAS_FRAME_ID,   HDC_CAN_FORCE_MEAS_FRAME_ID,
+        HDC_CAN_TASK_SETPOINT_FRAME_ID,  HDC_CAN_PARAM_REQUEST_FRAME_ID,
+        HDC_CAN_TRACE_CONFIG_FRAME_ID,   HDC_CAN_TRACE_TRIGGER_FRAME_ID, HDC_CAN_TRACE_READ_FRAME_ID};
     if (count != NULL) {
         *count = (uint8_t)(sizeof(DRIVE_RX_IDS) / sizeof(DRIVE_RX_IDS[0]));
     }
     return DRIVE_RX_IDS;
 }
 
-static uint32_t cycles_to_ns(uint32_t cycles)
+static uint32_t cpu_cycles_to_ns(uint32_t cycles)
 {
     /* 170 MHz: 1000/170 ns per cycle = 100/17 */
     const uint64_t ns = ((uint64_t)cycles * 100U) / 17U;
@@ -71,12 +70,11 @@ static int guarded_program(void *ctx, uint32_t offset, const uint8_t *src, uint3
     return port->medium->ops->program(port->medium->ctx, offset, src, len);
 }
 
-static const hdc_flash_ops GUARDED_OPS = {guarded_read, guarded_erase, guarded_program};
-
 hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
                                   const volatile uint32_t *joint_ticks, const hdc_flash *store,
                                   hdc_g4_wwdg_regs *wwdg_regs, bool master)
 {
+    static const hdc_flash_ops GUARDED_OPS = {guarded_read, guarded_erase, guarded_program};
     hdc_config cfg;
     hdc_drive_limits limits;
     hdc_status st;
@@ -174,7 +172,7 @@ static void flush_tx(hdc_g4_drive_port *port)
 
 static void report_tick(hdc_g4_drive_port *port, uint32_t t0)
 {
-    const uint32_t ns = cycles_to_ns(hdc_g4_cycles() - t0);
+    const uint32_t ns = cpu_cycles_to_ns(hdc_g4_cycles() - t0);
     hdc_drive_report_tick_time(&port->drive, ns);
     if (ns > port->tick_max_ns) {
         port->tick_max_ns = ns;
@@ -279,7 +277,8 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
 {
     bool completed = false;
     hdc_fdcan_frame rx;
-    uint32_t n, ticks;
+    uint32_t n;
+    uint32_t ticks;
     if ((port == NULL) || tripped(port)) {
         return false;
     }

@@ -3,6 +3,8 @@
 
 #include "g4_mmio.h"
 
+#include <stddef.h>
+
 #define RING_MASK ((uint8_t)(HDC_FDCAN_RX_RING - 1))
 #define STD_ID_MAX 0x7FFUL
 #define CCCR_MODE_BITS (HDC_FDCAN_CCCR_ASM | HDC_FDCAN_CCCR_MON | HDC_FDCAN_CCCR_DAR | \
@@ -17,15 +19,15 @@ typedef char hdc_fdcan_ring_is_power_of_two[((HDC_FDCAN_RX_RING & (HDC_FDCAN_RX_
 /* PSR.LEC reads back as 7 after any PSR read (RM0440 44.4.14): whoever reads PSR keeps it */
 static void note_last_error(hdc_fdcan *can, uint32_t psr)
 {
-    const uint32_t lec = psr & HDC_FDCAN_PSR_LEC_MASK;
-    if (lec != 0U && lec != 7U) { /* 0: no error; 7: no change since the last read */
+    const uint32_t lec = psr & (uint32_t)HDC_FDCAN_PSR_LEC_MASK;
+    if ((lec != 0U) && (lec != 7U)) { /* 0: no error; 7: no change since the last read */
         can->errors.last_error_code = (uint8_t)lec;
     }
 }
 
 static uint32_t sat_add(uint32_t a, uint32_t b)
 {
-    return (a > 0xFFFFFFFFUL - b) ? 0xFFFFFFFFUL : a + b;
+    return (a > (0xFFFFFFFFUL - b)) ? 0xFFFFFFFFUL : (a + b);
 }
 
 static void count(volatile uint32_t *c)
@@ -37,14 +39,17 @@ hdc_fdcan_status hdc_fdcan_timing_for(uint32_t kernel_hz, uint32_t bitrate,
                                       uint16_t sample_point_permille, hdc_fdcan_bit_timing *out)
 {
     uint32_t prescaler;
-    if (out == 0 || kernel_hz == 0U || bitrate == 0U || sample_point_permille < 500U ||
-        sample_point_permille > 950U) {
+    if ((out == NULL) || (kernel_hz == 0U) || (bitrate == 0U) || (sample_point_permille < 500U) ||
+        (sample_point_permille > 950U)) {
         return HDC_FDCAN_E_ARG;
     }
     for (prescaler = 1U; prescaler <= 512U; ++prescaler) {
         const uint32_t cycles_per_bit = kernel_hz / bitrate;
-        uint32_t tq, before_sample, tseg1, tseg2;
-        if ((kernel_hz % bitrate) != 0U || (cycles_per_bit % prescaler) != 0U) {
+        uint32_t tq;
+        uint32_t before_sample;
+        uint32_t tseg1;
+        uint32_t tseg2;
+        if (((kernel_hz % bitrate) != 0U) || ((cycles_per_bit % prescaler) != 0U)) {
             continue;
         }
         tq = cycles_per_bit / prescaler;
@@ -55,10 +60,10 @@ hdc_fdcan_status hdc_fdcan_timing_for(uint32_t kernel_hz, uint32_t bitrate,
             return HDC_FDCAN_E_ARG; /* only fewer from here on */
         }
         /* sync segment (1 tq) + tseg1 end at the sample point, rounded to the nearest tq */
-        before_sample = (tq * sample_point_permille + 500U) / 1000U;
+        before_sample = ((tq * sample_point_permille) + 500U) / 1000U;
         tseg1 = before_sample - 1U;
         tseg2 = tq - before_sample;
-        if (tseg1 < 2U || tseg2 < 2U) {
+        if ((tseg1 < 2U) || (tseg2 < 2U)) {
             return HDC_FDCAN_E_ARG;
         }
         out->prescaler = (uint16_t)prescaler;
@@ -72,8 +77,9 @@ hdc_fdcan_status hdc_fdcan_timing_for(uint32_t kernel_hz, uint32_t bitrate,
 
 static bool timing_valid(const hdc_fdcan_bit_timing *t)
 {
-    return t->prescaler >= 1U && t->prescaler <= 512U && t->tseg1 >= 2U && t->tseg1 <= 256U &&
-           t->tseg2 >= 2U && t->tseg2 <= 128U && t->sjw >= 1U && t->sjw <= t->tseg2;
+    return (t->prescaler >= 1U) && (t->prescaler <= 512U) && (t->tseg1 >= 2U) &&
+           (t->tseg1 <= 256U) && (t->tseg2 >= 2U) && (t->tseg2 <= 128U) && (t->sjw >= 1U) &&
+           (t->sjw <= t->tseg2);
 }
 
 static uint32_t nbtp_value(const hdc_fdcan_bit_timing *t)
@@ -101,10 +107,11 @@ static bool wait_cccr(hdc_g4_fdcan_regs *r, uint32_t mask, uint32_t want)
  * per element; an odd last ID fills both halves. */
 static uint32_t write_filters(volatile uint32_t *ram, const uint16_t *ids, uint32_t n)
 {
-    uint32_t i, elements = 0U;
+    uint32_t i;
+    uint32_t elements = 0U;
     for (i = 0U; i < n; i += 2U) {
         const uint32_t id1 = ids[i];
-        const uint32_t id2 = (i + 1U < n) ? ids[i + 1U] : id1;
+        const uint32_t id2 = ((i + 1U) < n) ? ids[i + 1U] : id1;
         ram[HDC_FDCAN_RAM_STD_FILTER + elements] = HDC_FDCAN_SFT_DUAL | HDC_FDCAN_SFEC_FIFO0 |
                                                    (id1 << HDC_FDCAN_SFID1_POS) | id2;
         ++elements;
@@ -115,10 +122,14 @@ static uint32_t write_filters(volatile uint32_t *ram, const uint16_t *ids, uint3
 hdc_fdcan_status hdc_fdcan_init(hdc_fdcan *can, hdc_g4_fdcan_regs *regs, volatile uint32_t *ram,
                                 const hdc_fdcan_config *cfg)
 {
-    uint32_t i, cccr, elements, nbtp, rxgfc;
-    if (can == 0 || regs == 0 || ram == 0 || cfg == 0 || cfg->std_ids == 0 ||
-        cfg->std_id_count == 0U || cfg->std_id_count > (uint8_t)HDC_FDCAN_MAX_IDS ||
-        !timing_valid(&cfg->timing)) {
+    uint32_t i;
+    uint32_t cccr;
+    uint32_t elements;
+    uint32_t nbtp;
+    uint32_t rxgfc;
+    if ((can == NULL) || (regs == NULL) || (ram == NULL) || (cfg == NULL) ||
+        (cfg->std_ids == NULL) || (cfg->std_id_count == 0U) ||
+        (cfg->std_id_count > (uint8_t)HDC_FDCAN_MAX_IDS) || !timing_valid(&cfg->timing)) {
         return HDC_FDCAN_E_ARG;
     }
     for (i = 0U; i < cfg->std_id_count; ++i) {
@@ -170,7 +181,7 @@ hdc_fdcan_status hdc_fdcan_init(hdc_fdcan *can, hdc_g4_fdcan_regs *regs, volatil
     /* Classic CAN: FD, bit rate switch, test, monitoring, restricted mode all off */
     cccr = (HDC_G4_RD(regs->CCCR) & ~CCCR_MODE_BITS) | HDC_FDCAN_CCCR_INIT | HDC_FDCAN_CCCR_CCE;
     if (cfg->disable_retransmission) {
-        cccr |= HDC_FDCAN_CCCR_DAR;
+        cccr |= (uint32_t)HDC_FDCAN_CCCR_DAR;
     }
     HDC_G4_WR(regs->CCCR, cccr);
     nbtp = nbtp_value(&cfg->timing);
@@ -184,10 +195,10 @@ hdc_fdcan_status hdc_fdcan_init(hdc_fdcan *can, hdc_g4_fdcan_regs *regs, volatil
     elements = write_filters(ram, cfg->std_ids, cfg->std_id_count);
     /* Non-matching frames of either format rejected, remote frames rejected, FIFO 0 in
      * blocking mode (a full FIFO drops the new frame and sets RF0L), 44.4.20 */
-    rxgfc = (elements << HDC_FDCAN_RXGFC_LSS_POS) | (0UL << HDC_FDCAN_RXGFC_LSE_POS) |
-            (HDC_FDCAN_NONMATCH_REJECT << HDC_FDCAN_RXGFC_ANFS_POS) |
-            (HDC_FDCAN_NONMATCH_REJECT << HDC_FDCAN_RXGFC_ANFE_POS) |
-            HDC_FDCAN_RXGFC_RRFS | HDC_FDCAN_RXGFC_RRFE;
+    rxgfc = (uint32_t)((elements << HDC_FDCAN_RXGFC_LSS_POS) | (0UL << HDC_FDCAN_RXGFC_LSE_POS) |
+                       (HDC_FDCAN_NONMATCH_REJECT << HDC_FDCAN_RXGFC_ANFS_POS) |
+                       (HDC_FDCAN_NONMATCH_REJECT << HDC_FDCAN_RXGFC_ANFE_POS) |
+                       HDC_FDCAN_RXGFC_RRFS | HDC_FDCAN_RXGFC_RRFE);
     HDC_G4_WR(regs->RXGFC, rxgfc);
     HDC_G4_WR(regs->TXBC, 0U); /* TFQM = 0: TX FIFO, frames leave in the order queued */
 
@@ -203,8 +214,8 @@ hdc_fdcan_status hdc_fdcan_init(hdc_fdcan *can, hdc_g4_fdcan_regs *regs, volatil
         return HDC_FDCAN_E_TIMEOUT;
     }
     /* A write the peripheral ignored (not in configuration mode) shows here */
-    if (HDC_G4_RD(regs->NBTP) != nbtp || HDC_G4_RD(regs->RXGFC) != rxgfc ||
-        (HDC_G4_RD(regs->TXBC) & HDC_FDCAN_TXBC_TFQM) != 0U) {
+    if ((HDC_G4_RD(regs->NBTP) != nbtp) || (HDC_G4_RD(regs->RXGFC) != rxgfc) ||
+        ((HDC_G4_RD(regs->TXBC) & HDC_FDCAN_TXBC_TFQM) != 0U)) {
         return HDC_FDCAN_E_VERIFY;
     }
     return HDC_FDCAN_OK;
@@ -214,15 +225,15 @@ static void push_ring(hdc_fdcan *can, const volatile uint32_t *element)
 {
     const uint32_t w0 = element[0];
     const uint32_t w1 = element[1];
-    const uint32_t dlc = (w1 >> HDC_FDCAN_ELEM_DLC_POS) & 0xFUL;
+    const uint32_t dlc = (w1 >> HDC_FDCAN_ELEM_DLC_POS) & 0xFU;
     const uint8_t head = can->ring_head;
     const uint8_t next = (uint8_t)((head + 1U) & RING_MASK);
     hdc_fdcan_frame *slot;
     uint32_t i;
     /* The filters only pass standard data frames; anything else is a configuration error
      * or an FD frame (which this node does not send): counted, never used */
-    if ((w0 & (HDC_FDCAN_ELEM_XTD | HDC_FDCAN_ELEM_RTR)) != 0U ||
-        (w1 & HDC_FDCAN_ELEM_FDF) != 0U || dlc > 8U) {
+    if (((w0 & (HDC_FDCAN_ELEM_XTD | HDC_FDCAN_ELEM_RTR)) != 0U) ||
+        ((w1 & HDC_FDCAN_ELEM_FDF) != 0U) || (dlc > 8U)) {
         count(&can->counters.rx_rejected);
         return;
     }
@@ -234,7 +245,7 @@ static void push_ring(hdc_fdcan *can, const volatile uint32_t *element)
     slot->id = (w0 >> HDC_FDCAN_ELEM_STDID_POS) & STD_ID_MAX;
     slot->dlc = (uint8_t)dlc;
     for (i = 0U; i < 8U; ++i) {
-        const uint32_t word = element[2U + i / 4U];
+        const uint32_t word = element[2U + (i / 4U)];
         slot->data[i] = (i < dlc) ? (uint8_t)(word >> (8U * (i % 4U))) : 0U;
     }
     HDC_G4_COMPILER_BARRIER(); /* the slot is complete before the main loop may see it */
@@ -242,11 +253,18 @@ static void push_ring(hdc_fdcan *can, const volatile uint32_t *element)
     count(&can->counters.rx_frames);
 }
 
+/* RXF0S.F0GI: the FIFO 0 element to read next */
+static uint32_t rx_fifo_get_index(uint32_t rxf0s)
+{
+    return (rxf0s >> HDC_FDCAN_RXF0S_F0GI_POS) & (uint32_t)HDC_FDCAN_INDEX_MASK;
+}
+
 void hdc_fdcan_isr(hdc_fdcan *can)
 {
     hdc_g4_fdcan_regs *r;
-    uint32_t ir, n;
-    if (can == 0 || can->regs == 0) {
+    uint32_t ir;
+    uint32_t n;
+    if ((can == NULL) || (can->regs == NULL)) {
         return;
     }
     r = can->regs;
@@ -262,13 +280,13 @@ void hdc_fdcan_isr(hdc_fdcan *can)
         /* the IR bits say "status changed"; PSR says in which direction (44.4.14) */
         const uint32_t psr = HDC_G4_RD(r->PSR);
         note_last_error(can, psr);
-        if ((ir & HDC_FDCAN_IR_BO) != 0U && (psr & HDC_FDCAN_PSR_BO) != 0U) {
+        if (((ir & HDC_FDCAN_IR_BO) != 0U) && ((psr & HDC_FDCAN_PSR_BO) != 0U)) {
             count(&can->counters.bus_off_events);
         }
-        if ((ir & HDC_FDCAN_IR_EP) != 0U && (psr & HDC_FDCAN_PSR_EP) != 0U) {
+        if (((ir & HDC_FDCAN_IR_EP) != 0U) && ((psr & HDC_FDCAN_PSR_EP) != 0U)) {
             count(&can->counters.error_passive_events);
         }
-        if ((ir & HDC_FDCAN_IR_EW) != 0U && (psr & HDC_FDCAN_PSR_EW) != 0U) {
+        if (((ir & HDC_FDCAN_IR_EW) != 0U) && ((psr & HDC_FDCAN_PSR_EW) != 0U)) {
             count(&can->counters.warning_events);
         }
     }
@@ -276,14 +294,13 @@ void hdc_fdcan_isr(hdc_fdcan *can)
     for (n = 0U; n < (uint32_t)HDC_FDCAN_RX_FIFO_DEPTH; ++n) {
         const uint32_t s = HDC_G4_RD(r->RXF0S);
         uint32_t gi;
-        if ((s & HDC_FDCAN_RXF0S_F0FL_MASK) == 0U) {
+        /* empty; or a get index outside the FIFO (impossible on the part): nothing to read */
+        if (((s & HDC_FDCAN_RXF0S_F0FL_MASK) == 0U) ||
+            (rx_fifo_get_index(s) >= (uint32_t)HDC_FDCAN_RX_FIFO_DEPTH)) {
             break;
         }
-        gi = (s >> HDC_FDCAN_RXF0S_F0GI_POS) & HDC_FDCAN_INDEX_MASK;
-        if (gi >= (uint32_t)HDC_FDCAN_RX_FIFO_DEPTH) {
-            break; /* impossible on the part: do not read outside the FIFO */
-        }
-        push_ring(can, &can->ram[HDC_FDCAN_RAM_RX_FIFO0 + gi * HDC_FDCAN_ELEMENT_WORDS]);
+        gi = rx_fifo_get_index(s);
+        push_ring(can, &can->ram[HDC_FDCAN_RAM_RX_FIFO0 + (gi * HDC_FDCAN_ELEMENT_WORDS)]);
         HDC_G4_WR(r->RXF0A, gi); /* frees the element, moves the get index (44.4.24) */
     }
 }
@@ -291,7 +308,7 @@ void hdc_fdcan_isr(hdc_fdcan *can)
 bool hdc_fdcan_receive(hdc_fdcan *can, hdc_fdcan_frame *frame)
 {
     uint8_t tail;
-    if (can == 0 || frame == 0) {
+    if ((can == NULL) || (frame == NULL)) {
         return false;
     }
     tail = can->ring_tail;
@@ -307,7 +324,7 @@ bool hdc_fdcan_receive(hdc_fdcan *can, hdc_fdcan_frame *frame)
 
 uint32_t hdc_fdcan_tx_free(const hdc_fdcan *can)
 {
-    if (can == 0 || can->regs == 0) {
+    if ((can == NULL) || (can->regs == NULL)) {
         return 0U;
     }
     return HDC_G4_RD(can->regs->TXFQS) & HDC_FDCAN_TXFQS_TFFL_MASK;
@@ -317,8 +334,14 @@ hdc_fdcan_status hdc_fdcan_send(hdc_fdcan *can, const hdc_fdcan_frame *frame)
 {
     hdc_g4_fdcan_regs *r;
     volatile uint32_t *element;
-    uint32_t psr, q, pi, i, lo = 0U, hi = 0U;
-    if (can == 0 || can->regs == 0 || frame == 0 || frame->id > STD_ID_MAX || frame->dlc > 8U) {
+    uint32_t psr;
+    uint32_t q;
+    uint32_t pi;
+    uint32_t i;
+    uint32_t lo = 0U;
+    uint32_t hi = 0U;
+    if ((can == NULL) || (can->regs == NULL) || (frame == NULL) || (frame->id > STD_ID_MAX) ||
+        (frame->dlc > 8U)) {
         return HDC_FDCAN_E_ARG;
     }
     r = can->regs;
@@ -329,8 +352,8 @@ hdc_fdcan_status hdc_fdcan_send(hdc_fdcan *can, const hdc_fdcan_frame *frame)
         return HDC_FDCAN_E_BUS_OFF;
     }
     q = HDC_G4_RD(r->TXFQS);
-    pi = (q >> HDC_FDCAN_TXFQS_TFQPI_POS) & HDC_FDCAN_INDEX_MASK;
-    if ((q & HDC_FDCAN_TXFQS_TFQF) != 0U || pi >= (uint32_t)HDC_FDCAN_TX_BUFFERS) {
+    pi = (q >> HDC_FDCAN_TXFQS_TFQPI_POS) & (uint32_t)HDC_FDCAN_INDEX_MASK;
+    if (((q & HDC_FDCAN_TXFQS_TFQF) != 0U) || (pi >= (uint32_t)HDC_FDCAN_TX_BUFFERS)) {
         can->counters.tx_fifo_full = sat_add(can->counters.tx_fifo_full, 1U);
         return HDC_FDCAN_E_FULL;
     }
@@ -343,7 +366,7 @@ hdc_fdcan_status hdc_fdcan_send(hdc_fdcan *can, const hdc_fdcan_frame *frame)
     }
     /* TX buffer element, RM0440 44.3.10: T0 = ID[28:18] for a standard ID (XTD, RTR, ESI 0);
      * T1 = DLC[19:16], no FD format, no bit rate switch, no TX event (EFC 0) */
-    element = &can->ram[HDC_FDCAN_RAM_TX_BUFFER + pi * HDC_FDCAN_ELEMENT_WORDS];
+    element = &can->ram[HDC_FDCAN_RAM_TX_BUFFER + (pi * HDC_FDCAN_ELEMENT_WORDS)];
     element[0] = frame->id << HDC_FDCAN_ELEM_STDID_POS;
     element[1] = (uint32_t)frame->dlc << HDC_FDCAN_ELEM_DLC_POS;
     element[2] = lo;
@@ -356,8 +379,9 @@ hdc_fdcan_status hdc_fdcan_send(hdc_fdcan *can, const hdc_fdcan_frame *frame)
 void hdc_fdcan_service(hdc_fdcan *can)
 {
     hdc_g4_fdcan_regs *r;
-    uint32_t ecr, psr;
-    if (can == 0 || can->regs == 0) {
+    uint32_t ecr;
+    uint32_t psr;
+    if ((can == NULL) || (can->regs == NULL)) {
         return;
     }
     r = can->regs;
@@ -380,7 +404,7 @@ void hdc_fdcan_service(hdc_fdcan *can)
      * torque command must not go out after the recovery), then clear INIT once per episode:
      * the node rejoins after 129 x 11 recessive bits and PSR.BO clears. */
     if (!can->recovering && (HDC_G4_RD(r->CCCR) & HDC_FDCAN_CCCR_INIT) != 0U) {
-        HDC_G4_WR(r->TXBCR, (1UL << HDC_FDCAN_TX_BUFFERS) - 1U);
+        HDC_G4_WR(r->TXBCR, (1UL << (uint32_t)HDC_FDCAN_TX_BUFFERS) - 1U);
         HDC_G4_WR(r->CCCR, HDC_G4_RD(r->CCCR) & ~(HDC_FDCAN_CCCR_INIT | HDC_FDCAN_CCCR_CCE));
         can->recovering = true;
         can->counters.bus_off_recoveries = sat_add(can->counters.bus_off_recoveries, 1U);

@@ -10,23 +10,23 @@ static int flash_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len);
 static int flash_erase_page(void *ctx, uint32_t page);
 static int flash_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t len);
 
-static const hdc_flash_ops G4_FLASH_OPS = {flash_read, flash_erase_page, flash_program};
-
 int hdc_g4_flash_open(hdc_g4_flash *flash, hdc_g4_flash_regs *regs, volatile uint32_t *region,
                       uint32_t region_offset, uint32_t region_size, uint32_t busy_poll_limit,
                       hdc_flash *medium)
 {
+    static const hdc_flash_ops G4_FLASH_OPS = {flash_read, flash_erase_page, flash_program};
     uint32_t page_size;
-    if (flash == 0 || regs == 0 || region == 0 || medium == 0 || busy_poll_limit == 0U ||
-        ((uintptr_t)region % HDC_G4_FLASH_DOUBLE_WORD) != 0U) {
+    if ((flash == NULL) || (regs == NULL) || (region == NULL) || (medium == NULL) ||
+        (busy_poll_limit == 0U) || (((uintptr_t)region % HDC_G4_FLASH_DOUBLE_WORD) != 0U)) {
         return HDC_FLASH_E_RANGE;
     }
     /* RM0440 3.3.1: DBANK = 1, 2 x 128 pages of 2 KiB; DBANK = 0, 128 pages of 4 KiB */
-    page_size = ((HDC_G4_RD(regs->OPTR) & HDC_FLASH_OPTR_DBANK) != 0U) ? 2048U : 4096U;
-    if (region_size == 0U || region_offset > (uint32_t)HDC_G4_FLASH_SIZE ||
-        region_size > (uint32_t)HDC_G4_FLASH_SIZE - region_offset ||
-        (region_offset % page_size) != 0U || (region_size % page_size) != 0U ||
-        (region_size / page_size) < 2U) {
+    page_size = ((HDC_G4_RD(regs->OPTR) & HDC_FLASH_OPTR_DBANK) != 0U) ? (uint32_t)2048U
+                                                                       : (uint32_t)4096U;
+    if ((region_size == 0U) || (region_offset > (uint32_t)HDC_G4_FLASH_SIZE) ||
+        (region_size > ((uint32_t)HDC_G4_FLASH_SIZE - region_offset)) ||
+        ((region_offset % page_size) != 0U) || ((region_size % page_size) != 0U) ||
+        ((region_size / page_size) < 2U)) {
         return HDC_FLASH_E_RANGE;
     }
     flash->regs = regs;
@@ -46,14 +46,14 @@ int hdc_g4_flash_open(hdc_g4_flash *flash, hdc_g4_flash_regs *regs, volatile uin
 
 static bool in_region(const hdc_g4_flash *f, uint32_t offset, uint32_t len)
 {
-    return offset <= f->region_size && len <= f->region_size - offset;
+    return (offset <= f->region_size) && (len <= (f->region_size - offset));
 }
 
 static int flash_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
 {
     const hdc_g4_flash *f = ctx;
     uint32_t i;
-    if (f == 0 || (dst == 0 && len != 0U) || !in_region(f, offset, len)) {
+    if ((f == NULL) || ((dst == NULL) && (len != 0U)) || !in_region(f, offset, len)) {
         return HDC_FLASH_E_RANGE;
     }
     /* word reads (the array is read 64 bits at a time anyway); little-endian bytes */
@@ -123,15 +123,16 @@ static int finish(hdc_g4_flash *f, bool completed)
     }
     lock(f);
     flush_data_cache(f);
-    return (completed && errors == 0U) ? HDC_FLASH_OK : HDC_FLASH_E_IO;
+    return (completed && (errors == 0U)) ? HDC_FLASH_OK : HDC_FLASH_E_IO;
 }
 
 static int flash_erase_page(void *ctx, uint32_t page)
 {
     hdc_g4_flash *f = ctx;
-    uint32_t global_page, cr;
+    uint32_t global_page;
+    uint32_t cr;
     bool done;
-    if (f == 0 || page >= f->region_size / f->page_size) {
+    if ((f == NULL) || (page >= (f->region_size / f->page_size))) {
         return HDC_FLASH_E_RANGE;
     }
     if (!begin(f)) {
@@ -141,13 +142,14 @@ static int flash_erase_page(void *ctx, uint32_t page)
      * dual-bank mode), then STRT; wait for BSY to clear */
     global_page = (f->region_offset / f->page_size) + page;
     if (f->page_size == 2048U) {
-        cr = HDC_FLASH_CR_PER |
+        cr = (uint32_t)HDC_FLASH_CR_PER |
              ((global_page % (uint32_t)HDC_G4_FLASH_PAGES_PER_BANK) << HDC_FLASH_CR_PNB_POS);
         if (global_page >= (uint32_t)HDC_G4_FLASH_PAGES_PER_BANK) {
-            cr |= HDC_FLASH_CR_BKER;
+            cr |= (uint32_t)HDC_FLASH_CR_BKER;
         }
     } else {
-        cr = HDC_FLASH_CR_PER | ((global_page & HDC_FLASH_CR_PNB_MASK) << HDC_FLASH_CR_PNB_POS);
+        cr = (uint32_t)HDC_FLASH_CR_PER |
+             ((global_page & (uint32_t)HDC_FLASH_CR_PNB_MASK) << HDC_FLASH_CR_PNB_POS);
     }
     HDC_G4_WR(f->regs->CR, cr);
     HDC_G4_WR(f->regs->CR, cr | HDC_FLASH_CR_STRT);
@@ -164,10 +166,10 @@ static int flash_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_
 {
     hdc_g4_flash *f = ctx;
     uint32_t i;
-    if (f == 0 || (src == 0 && len != 0U) || !in_region(f, offset, len)) {
+    if ((f == NULL) || ((src == NULL) && (len != 0U)) || !in_region(f, offset, len)) {
         return HDC_FLASH_E_RANGE;
     }
-    if ((offset % HDC_G4_FLASH_DOUBLE_WORD) != 0U || (len % HDC_G4_FLASH_DOUBLE_WORD) != 0U) {
+    if (((offset % HDC_G4_FLASH_DOUBLE_WORD) != 0U) || ((len % HDC_G4_FLASH_DOUBLE_WORD) != 0U)) {
         return HDC_FLASH_E_ALIGN;
     }
     /* The medium's contract: only erased bytes are programmed (the part would refuse with
@@ -194,7 +196,7 @@ static int flash_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_
             return finish(f, false);
         }
     }
-    if (finish(f, true) != HDC_FLASH_OK) {
+    if (finish(f, true) != (int)HDC_FLASH_OK) {
         return HDC_FLASH_E_IO;
     }
     for (i = 0U; i < len; i += 4U) { /* read back: a program that did not take is an error */

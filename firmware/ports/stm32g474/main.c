@@ -8,6 +8,7 @@
  * refreshed by the port's sequence monitor at the end of each cycle whose checkpoints came in
  * order, and tripped by it when they did not. */
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "board.h"
@@ -63,7 +64,7 @@ int main(void)
     hdc_g4_drive_port port; /* ~19 KiB, in main's frame on the CCM SRAM stack (link.ld) */
     hdc_g4_flash flash;
     hdc_flash medium;
-    const hdc_flash *store = 0;
+    const hdc_flash *store = NULL;
     hdc_fdcan_config can_cfg;
 
     (void)hdc_g4_clock_init();
@@ -74,7 +75,7 @@ int main(void)
 
     if (hdc_g4_flash_open(&flash, hdc_g4_flash_regs_block(), hdc_g4_store_region(),
                           HDC_G4_STORE_OFFSET, HDC_G4_STORE_SIZE, FLASH_BUSY_POLLS,
-                          &medium) == HDC_FLASH_OK) {
+                          &medium) == (int)HDC_FLASH_OK) {
         store = &medium;
     }
     if (hdc_fdcan_timing_for(HDC_G4_FDCAN_KERNEL_HZ, CAN_BITRATE, CAN_SAMPLE_POINT_PERMILLE,

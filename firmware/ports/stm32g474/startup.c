@@ -30,10 +30,14 @@ void hdc_g4_reset_handler(void)
     SCB_CPACR |= (0xFUL << 20); /* CP10, CP11 full access */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
     while (dst < __hdc_data_end) {
-        *dst++ = *src++;
+        *dst = *src;
+        ++dst;
+        ++src;
     }
-    for (dst = __hdc_bss_start; dst < __hdc_bss_end; ++dst) {
+    dst = __hdc_bss_start;
+    while (dst < __hdc_bss_end) {
         *dst = 0U;
+        ++dst;
     }
     SCB_VTOR = HDC_G4_FLASH_ADDR; /* the table is at the start of flash (link.ld) */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
@@ -64,6 +68,9 @@ typedef struct {
 #define D2 D1, D1
 #define D5 D2, D2, D1
 #define D10 D5, D5
+
+/* Named by link.ld only (KEEP(*(.vectors))): its one declaration is here. */
+extern const hdc_g4_vector_table hdc_g4_vectors;
 
 __attribute__((section(".vectors"), used))
 const hdc_g4_vector_table hdc_g4_vectors = {

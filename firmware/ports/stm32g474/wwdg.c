@@ -3,6 +3,8 @@
 
 #include "g4_mmio.h"
 
+#include <stddef.h>
+
 #define COUNTER_BASE 0x40UL /* T6: the counter's lowest value before the reset */
 
 /* ---- configuration --------------------------------------------------------------------- */
@@ -13,36 +15,39 @@
 
 static uint32_t ceil_div(uint32_t a, uint32_t b)
 {
-    return a / b + ((a % b) != 0U ? 1U : 0U);
+    return (a / b) + (((a % b) != 0U) ? 1U : 0U);
 }
 
 static uint32_t cycles_to_ns(uint32_t cycles, uint32_t pclk_mhz)
 {
-    return (cycles / pclk_mhz) * 1000U + ((cycles % pclk_mhz) * 1000U) / pclk_mhz;
+    return ((cycles / pclk_mhz) * 1000U) + (((cycles % pclk_mhz) * 1000U) / pclk_mhz);
 }
 
 bool hdc_g4_wwdg_config_for(uint32_t pclk_hz, uint32_t period_us, hdc_g4_wwdg_config *cfg)
 {
-    uint32_t wdgtb, mhz, p;
-    if (cfg == 0 || pclk_hz < 1000000UL || (pclk_hz % 1000000UL) != 0U || period_us == 0U) {
+    uint32_t wdgtb;
+    uint32_t mhz;
+    uint32_t p;
+    if ((cfg == NULL) || (pclk_hz < 1000000UL) || ((pclk_hz % 1000000UL) != 0U) ||
+        (period_us == 0U)) {
         return false;
     }
-    mhz = pclk_hz / 1000000UL;
-    if (period_us > MAX_PERIOD_CYCLES / mhz) {
+    mhz = (uint32_t)(pclk_hz / 1000000UL);
+    if (period_us > (MAX_PERIOD_CYCLES / mhz)) {
         return false;
     }
     p = period_us * mhz; /* the period in PCLK1 cycles */
     for (wdgtb = 0U; wdgtb <= HDC_WWDG_WDGTB_MAX; ++wdgtb) {
-        const uint32_t s = HDC_WWDG_PRESCALER_BASE << wdgtb;
-        const uint32_t d = ceil_div(p, 2U * s) + 1U;                        /* (1) */
-        const uint32_t n = ceil_div(5U * (d + 1U) * s + 8U * p, 5U * s);    /* (3) */
-        if (5U * (d + 1U) * s > 4U * p) {                                   /* (2) */
+        const uint32_t s = (uint32_t)(HDC_WWDG_PRESCALER_BASE << wdgtb);
+        const uint32_t d = ceil_div(p, 2U * s) + 1U;                            /* (1) */
+        const uint32_t n = ceil_div((5U * (d + 1U) * s) + (8U * p), 5U * s);    /* (3) */
+        if ((5U * (d + 1U) * s) > (4U * p)) {                                   /* (2) */
             return false; /* a coarser step only makes it worse */
         }
-        if (n > HDC_WWDG_CR_T_MASK - COUNTER_BASE || d + 1U > n) {          /* (5) */
+        if ((n > (HDC_WWDG_CR_T_MASK - COUNTER_BASE)) || ((d + 1U) > n)) {      /* (5) */
             continue;     /* too fine: the counter is too short; try the next prescaler */
         }
-        if ((n + 1U) * s > 3U * p) {                                        /* (4) */
+        if (((n + 1U) * s) > (3U * p)) {                                        /* (4) */
             return false;
         }
         cfg->wdgtb = (uint8_t)wdgtb;
@@ -68,7 +73,7 @@ static uint32_t cfr_value(uint32_t wdgtb, uint32_t w)
 
 void hdc_g4_wwdg_start(hdc_g4_wwdg *wd, hdc_g4_wwdg_regs *regs, const hdc_g4_wwdg_config *cfg)
 {
-    if (wd == 0 || regs == 0 || cfg == 0) {
+    if ((wd == NULL) || (regs == NULL) || (cfg == NULL)) {
         return;
     }
     wd->cfg = *cfg;
@@ -83,20 +88,20 @@ void hdc_g4_wwdg_start(hdc_g4_wwdg *wd, hdc_g4_wwdg_regs *regs, const hdc_g4_wwd
 bool hdc_g4_wwdg_window_open(const hdc_g4_wwdg *wd)
 {
     uint32_t counter;
-    if (wd == 0 || wd->regs == 0) {
+    if ((wd == NULL) || (wd->regs == NULL)) {
         return false;
     }
     if (wd->held) {
         return true; /* W = 0x7F: never early */
     }
     counter = HDC_G4_RD(wd->regs->CR) & HDC_WWDG_CR_T_MASK;
-    return counter < (uint32_t)wd->cfg.w && counter >= COUNTER_BASE;
+    return (counter < (uint32_t)wd->cfg.w) && (counter >= COUNTER_BASE);
 }
 
 bool hdc_g4_wwdg_refresh(hdc_g4_wwdg *wd)
 {
-    const bool was_held = wd != 0 && wd->held;
-    if (wd == 0 || wd->regs == 0) {
+    const bool was_held = (wd != NULL) && wd->held;
+    if ((wd == NULL) || (wd->regs == NULL)) {
         return false;
     }
     HDC_G4_WR(wd->regs->CR, HDC_WWDG_CR_WDGA | ((uint32_t)wd->cfg.t & HDC_WWDG_CR_T_MASK));
@@ -110,20 +115,20 @@ bool hdc_g4_wwdg_refresh(hdc_g4_wwdg *wd)
 
 void hdc_g4_wwdg_trip(hdc_g4_wwdg *wd)
 {
-    if (wd != 0 && wd->regs != 0) {
+    if ((wd != NULL) && (wd->regs != NULL)) {
         HDC_G4_WR(wd->regs->CR, HDC_WWDG_CR_WDGA); /* T6 = 0 */
     }
 }
 
 void hdc_g4_wwdg_hold(hdc_g4_wwdg *wd)
 {
-    if (wd == 0 || wd->regs == 0) {
+    if ((wd == NULL) || (wd->regs == NULL)) {
         return;
     }
     HDC_G4_WR(wd->regs->CFR, cfr_value(HDC_G4_WWDG_HOLD_WDGTB, HDC_WWDG_CFR_W_MASK));
     HDC_G4_WR(wd->regs->CR, HDC_WWDG_CR_WDGA | HDC_G4_WWDG_HOLD_T);
     wd->held = true;
-    wd->holds = wd->holds == 0xFFFFFFFFUL ? wd->holds : wd->holds + 1U;
+    wd->holds = (wd->holds == 0xFFFFFFFFUL) ? wd->holds : (wd->holds + 1U);
 }
 
 /* ---- the program-sequence monitor ------------------------------------------------------ */
@@ -184,7 +189,7 @@ static void begin_cycle(hdc_g4_seqmon *m)
 
 void hdc_g4_seqmon_init(hdc_g4_seqmon *m, hdc_g4_wwdg *wd, bool primed)
 {
-    if (m == 0) {
+    if (m == NULL) {
         return;
     }
     m->wd = wd;
@@ -221,17 +226,17 @@ static void step(hdc_g4_seqmon *m, hdc_g4_checkpoint cp, uint32_t code)
         hdc_g4_wwdg_trip(m->wd);
         return;
     }
-    if (expected == (uint8_t)HDC_G4_CP_BEGIN && cp == HDC_G4_CP_MEASURE) {
+    if ((expected == (uint8_t)HDC_G4_CP_BEGIN) && (cp == HDC_G4_CP_MEASURE)) {
         m->kind = (uint8_t)HDC_G4_CYCLE_JOINT;
         m->expected = (uint8_t)HDC_G4_CP_JOINT_TICK;
-    } else if (expected == (uint8_t)HDC_G4_CP_BEGIN && cp == HDC_G4_CP_TIMEOUT) {
+    } else if ((expected == (uint8_t)HDC_G4_CP_BEGIN) && (cp == HDC_G4_CP_TIMEOUT)) {
         m->kind = (uint8_t)HDC_G4_CYCLE_TIMEOUT;
         m->expected = (uint8_t)HDC_G4_CP_TRANSMIT;
-    } else if (expected == (uint8_t)HDC_G4_CP_JOINT_TICK && cp == HDC_G4_CP_JOINT_TICK) {
+    } else if ((expected == (uint8_t)HDC_G4_CP_JOINT_TICK) && (cp == HDC_G4_CP_JOINT_TICK)) {
         m->expected = m->task_cycle ? (uint8_t)HDC_G4_CP_TASK_TICK : (uint8_t)HDC_G4_CP_TRANSMIT;
-    } else if (expected == (uint8_t)HDC_G4_CP_TASK_TICK && cp == HDC_G4_CP_TASK_TICK) {
+    } else if ((expected == (uint8_t)HDC_G4_CP_TASK_TICK) && (cp == HDC_G4_CP_TASK_TICK)) {
         m->expected = (uint8_t)HDC_G4_CP_TRANSMIT;
-    } else if (expected == (uint8_t)HDC_G4_CP_TRANSMIT && cp == HDC_G4_CP_TRANSMIT) {
+    } else if ((expected == (uint8_t)HDC_G4_CP_TRANSMIT) && (cp == HDC_G4_CP_TRANSMIT)) {
         m->expected = (uint8_t)HDC_G4_CP_FEED;
     } else {
         out_of_order(m, cp); /* missing, repeated, a task tick not due, a second kind */
@@ -240,7 +245,7 @@ static void step(hdc_g4_seqmon *m, hdc_g4_checkpoint cp, uint32_t code)
 
 void hdc_g4_seqmon_pass(hdc_g4_seqmon *m, hdc_g4_checkpoint cp)
 {
-    if (m == 0) {
+    if (m == NULL) {
         return;
     }
     if (cp == HDC_G4_CP_JOINT_TICK) {
@@ -252,7 +257,7 @@ void hdc_g4_seqmon_pass(hdc_g4_seqmon *m, hdc_g4_checkpoint cp)
 
 void hdc_g4_seqmon_joint_tick(hdc_g4_seqmon *m, bool task_cycle)
 {
-    if (m == 0) {
+    if (m == NULL) {
         return;
     }
     if (m->expected == (uint8_t)HDC_G4_CP_JOINT_TICK) {
@@ -263,20 +268,20 @@ void hdc_g4_seqmon_joint_tick(hdc_g4_seqmon *m, bool task_cycle)
 
 void hdc_g4_seqmon_abandon(hdc_g4_seqmon *m)
 {
-    if (m == 0) {
+    if (m == NULL) {
         return;
     }
-    if (m->failed || m->expected != (uint8_t)HDC_G4_CP_JOINT_TICK) {
+    if (m->failed || (m->expected != (uint8_t)HDC_G4_CP_JOINT_TICK)) {
         out_of_order(m, HDC_G4_CP_NONE);
         return;
     }
-    m->abandoned = m->abandoned == 0xFFFFFFFFUL ? m->abandoned : m->abandoned + 1U;
+    m->abandoned = (m->abandoned == 0xFFFFFFFFUL) ? m->abandoned : (m->abandoned + 1U);
     begin_cycle(m);
 }
 
 void hdc_g4_seqmon_fail(hdc_g4_seqmon *m)
 {
-    if (m != 0) {
+    if (m != NULL) {
         out_of_order(m, HDC_G4_CP_NONE);
     }
 }
@@ -285,13 +290,13 @@ hdc_g4_feed_result hdc_g4_seqmon_feed(hdc_g4_seqmon *m)
 {
     uint8_t kind;
     bool ended_hold;
-    if (m == 0) {
+    if (m == NULL) {
         return HDC_G4_FEED_TRIPPED;
     }
     /* twice over: the state machine says the cycle is complete, and the path it took folds
      * to a complete cycle's signature (a corrupted `expected`, a jump past a check) */
-    if (m->failed || m->expected != (uint8_t)HDC_G4_CP_FEED ||
-        m->signature != complete_signature(m->kind, m->task_cycle)) {
+    if (m->failed || (m->expected != (uint8_t)HDC_G4_CP_FEED) ||
+        (m->signature != complete_signature(m->kind, m->task_cycle))) {
         out_of_order(m, HDC_G4_CP_FEED);
         return HDC_G4_FEED_TRIPPED;
     }
@@ -300,13 +305,14 @@ hdc_g4_feed_result hdc_g4_seqmon_feed(hdc_g4_seqmon *m)
     /* a SYNC timeout is the port's own timer: it comes 1.5 periods after the last refresh,
      * but for a timer update raised just as a late SYNC was being taken (a race the port
      * cannot close): that one waits for the window too */
-    if ((m->resync || kind == (uint8_t)HDC_G4_CYCLE_TIMEOUT) && !hdc_g4_wwdg_window_open(m->wd)) {
-        m->deferred = m->deferred == 0xFFFFFFFFUL ? m->deferred : m->deferred + 1U;
+    if ((m->resync || (kind == (uint8_t)HDC_G4_CYCLE_TIMEOUT)) &&
+        !hdc_g4_wwdg_window_open(m->wd)) {
+        m->deferred = (m->deferred == 0xFFFFFFFFUL) ? m->deferred : (m->deferred + 1U);
         return HDC_G4_FEED_DEFERRED;
     }
     ended_hold = hdc_g4_wwdg_refresh(m->wd);
     /* after a SYNC timeout the next SYNC comes in the cycle master's phase, not ours */
-    m->resync = ended_hold || kind == (uint8_t)HDC_G4_CYCLE_TIMEOUT;
-    m->refreshed = m->refreshed == 0xFFFFFFFFUL ? m->refreshed : m->refreshed + 1U;
+    m->resync = ended_hold || (kind == (uint8_t)HDC_G4_CYCLE_TIMEOUT);
+    m->refreshed = (m->refreshed == 0xFFFFFFFFUL) ? m->refreshed : (m->refreshed + 1U);
     return HDC_G4_FEED_REFRESHED;
 }
