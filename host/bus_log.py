@@ -20,6 +20,7 @@ error frames are not counted.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections import Counter
 from collections.abc import Iterable, Mapping
@@ -34,7 +35,7 @@ from cantools.database.can import Database
 from protocol.bus_budget import worst_case_bits
 from protocol.parameter_table import FAULTS_PATH, load_faults
 from protocol.codec import CLOCK_STEPS, FrameRejected, Protocol, ProtocolError, load_database
-from protocol.dbc import e2e_config
+from protocol.dbc import SYNC_MODULUS, e2e_config
 
 DRIVE_NODE = "DRIVE"
 STATE_SIGNAL = "drive_state"
@@ -305,6 +306,39 @@ def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,
         stop = getattr(reader, "stop", None)
         if callable(stop):
             stop()
+
+
+def on_drive_clock(messages: Iterable[can.Message], joint_period_s: float,
+                   protocol: Protocol | None = None) -> list[can.Message]:
+    """The frames re-timed on the drive's clock: a frame after SYNC(k-1) and up to SYNC(k)
+    is of cycle k (a follower's measurements of k come before SYNC(k), the host's set-points
+    for the next task tick after a TORQUE_CMD) and gets the time k x joint_period_s, plus a
+    microsecond per frame of its cycle to keep their order. For a bench that runs faster or
+    slower than real time (the loopback, a paused world): its recorded wall-clock times say
+    how the host's threads were scheduled, not when in the run a frame was, and summaries
+    that pair frames by time (the velocity nearest a force sample) would pair across cycles
+    on a loaded machine. Frames before the first SYNC count from cycle 0; the 60000-cycle
+    wrap is unwound."""
+    proto = protocol if protocol is not None else Protocol()
+    sync_id = proto.message("SYNC").frame_id
+    out: list[can.Message] = []
+    base, last, cycle, within = 0, -1, 0, 0
+    for msg in messages:
+        if msg.arbitration_id == sync_id and msg.dlc >= 4 and not msg.is_remote_frame:
+            number = msg.data[2] | msg.data[3] << 8
+            if number < SYNC_MODULUS:
+                if last >= 0 and number < last:
+                    base += SYNC_MODULUS
+                last = number
+                if base + number != cycle:
+                    cycle, within = base + number, 0
+        retimed = copy.copy(msg)
+        retimed.timestamp = cycle * joint_period_s + within * 1e-6
+        within += 1
+        out.append(retimed)
+        if msg.arbitration_id == sync_id and last >= 0:
+            cycle, within = base + last + 1, 0
+    return out
 
 
 def _check_timestamp(msg: can.Message, number: int, source: str) -> None:

@@ -8,6 +8,11 @@ k the joint measurements (and in task cycles the force reading), then SYNC(k); i
 TORQUE_CMD(k) and integrates one joint period with it. It is paced: never faster than
 `speed` x real time, slower when the machine cannot keep up (every cycle still waits for its
 torque, so the results do not depend on the pace). Set-points and commands come from the host.
+With `host_paced` the node also waits, before each task cycle, for the host's TASK_SETPOINT of
+that task period while the host is sending them (a host that answers the drive's clock, as
+host.task_runner does): a paused world for the host too, so a test's result does not depend
+on whether the host's thread ran in time on a loaded machine (NodeStats.host_late counts the
+task cycles that went on without one, after reply_timeout_s).
 
 The emulated brakes hold the arm unless the drive reports RUNNING. When the drive drops back
 to IDLE after a run, the bench puts the arm back at the task's start pose (an operator
@@ -41,6 +46,7 @@ class NodeStats:
     lost_torques: int = 0
     runs: int = 0                 # times the drive went RUNNING
     e2e_rejects: int = 0
+    host_late: int = 0            # host_paced: task cycles that went on without a set-point
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
     drive_state: int = -1
@@ -55,7 +61,7 @@ class PlantNode:
     """The plant side of the bus, in its own thread (start/stop) or in the caller's (run)."""
 
     def __init__(self, scenario: Scenario, bus: can.BusABC, *, speed: float = 1.0,
-                 reply_timeout_s: float = 0.05) -> None:
+                 reply_timeout_s: float = 0.05, host_paced: bool = False) -> None:
         if not speed > 0:
             raise ValueError("speed must be > 0 (1.0 = real time)")
         self.scenario = scenario
@@ -64,6 +70,10 @@ class PlantNode:
         self.reply_timeout_s = reply_timeout_s
         self.proto = Protocol()
         self._torque_id = self.proto.message("TORQUE_CMD").frame_id
+        self._setpoint_id = self.proto.message("TASK_SETPOINT").frame_id
+        self.host_paced = host_paced
+        self._setpoint_seen = False   # a TASK_SETPOINT went by since the last task cycle
+        self._host_active = False     # ... and one in the period before: the host is sending
         self.tj = scenario.controller.joint_period
         self.ratio = scenario.controller.joint_ratio
         self.plant = ContactPlant.from_scenario(scenario)
@@ -97,6 +107,8 @@ class PlantNode:
             msg = self.bus.recv(timeout=remaining)
             if msg is None:
                 return None
+            if msg.arbitration_id == self._setpoint_id:
+                self._setpoint_seen = True
             if msg.arbitration_id != self._torque_id:
                 continue  # the host's and the drive's other frames are not the plant's business
             try:
@@ -110,6 +122,21 @@ class PlantNode:
                 return rx.signals
         return None
 
+    def _await_setpoint(self) -> None:
+        """host_paced: the host's set-point of this task period before the task cycle runs,
+        while the host sends them (one came in the last period); a host that sends none (no
+        task running) is not waited for."""
+        if self._host_active:
+            deadline = time.monotonic() + self.reply_timeout_s
+            while not self._setpoint_seen and (remaining := deadline - time.monotonic()) > 0:
+                msg = self.bus.recv(timeout=remaining)
+                if msg is not None and msg.arbitration_id == self._setpoint_id:
+                    self._setpoint_seen = True
+            if not self._setpoint_seen:
+                self.stats.host_late += 1
+        self._host_active = self._setpoint_seen
+        self._setpoint_seen = False
+
     def run(self) -> None:
         wall0 = start = time.monotonic()
         k = 0
@@ -118,6 +145,8 @@ class PlantNode:
             self.proto.open_cycle(cycle)   # the frames of this cycle carry it (cycle-bound)
             m = self.plant.measure()
             if cycle % self.ratio == 0:
+                if self.host_paced:
+                    self._await_setpoint()
                 self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})
             self._send("JOINT1_MEAS", {"position": float(m.q[0]), "velocity": float(m.qdot[0])})
             self._send("JOINT2_MEAS", {"position": float(m.q[1]), "velocity": float(m.qdot[1])})

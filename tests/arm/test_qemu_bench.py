@@ -14,7 +14,7 @@ import pytest
 
 from hil.experiments.arm_golden import CONFIG_NAMES
 
-from .qemu_tools import QEMU_RUN
+from .qemu_tools import QEMU_RUN, run_image
 
 LINE = re.compile(r"^BENCH (\S+)\s+(joint_tick|task_tick)\s+n=(\d+)\s+min=(-?\d+)\s+"
                   r"mean=([\d.]+)\s+max=(-?\d+)", re.M)
@@ -22,8 +22,7 @@ JOINT_TICK_GOAL, TASK_TICK_GOAL = 500, 3000
 
 
 def bench(image: Path, *icount: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*QEMU_RUN, *icount, "-kernel", str(image), "-append", "bench"],
-                          capture_output=True, text=True, timeout=300)
+    return run_image(image, *icount, "-append", "bench", timeout=300)
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ import drivecore
 from hil.experiments import arm_golden
 from hil.experiments.arm_golden import GoldenInputs, TickOutput
 
-from .qemu_tools import QEMU_RUN
+from .qemu_tools import run_image
 
 QEMU_TIMEOUT_S = 120
 # link.ld reserves this much stack; the image must fit it on a real part too
@@ -80,8 +80,7 @@ def parse(text: str) -> ImageRun:
 
 @pytest.fixture(scope="module")
 def run(image: Path) -> ImageRun:
-    proc = subprocess.run([*QEMU_RUN, "-kernel", str(image)], capture_output=True, text=True,
-                          timeout=QEMU_TIMEOUT_S)
+    proc = run_image(image, timeout=QEMU_TIMEOUT_S)
     assert proc.returncode == 0, f"the image failed ({proc.returncode}):\n{proc.stdout[-3000:]}"
     return parse(proc.stdout)
 

@@ -71,10 +71,10 @@ BUGS = (
         "disarm_lifts_estop", "drive_rx",
         (Patch("firmware/drive/drive.c",
                "static void disarm(hdc_drive *drive)\n{\n"
-               "    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING) {",
+               "    if ((drive->state == HDC_DRIVE_ARMED) || (drive->state == HDC_DRIVE_RUNNING)) {",
                "static void disarm(hdc_drive *drive)\n{\n"
-               "    if (drive->state == HDC_DRIVE_ARMED || drive->state == HDC_DRIVE_RUNNING\n"
-               "        || drive->state == HDC_DRIVE_ESTOP) {"),),
+               "    if ((drive->state == HDC_DRIVE_ARMED) || (drive->state == HDC_DRIVE_RUNNING)\n"
+               "        || (drive->state == HDC_DRIVE_ESTOP)) {"),),
         ("the drive left ESTOP without CLEAR_FAULT",
          "non-zero torque after EMERGENCY_STOP, before CLEAR_FAULT"), 2_000),
     # a parameter write is committed without validating the whole set

@@ -78,7 +78,7 @@ OUT_OF_BOUNDS = ("for (i = 0u; i < (size_t)HDC_E2E_STATUS_COUNT; ++i) {\n"
                  "        state->status_count[i] = 0u;",
                  "for (i = 0u; i <= (size_t)HDC_E2E_STATUS_COUNT; ++i) { /* planted */\n"
                  "        state->status_count[i] = 0u;")
-SIGNED_OVERFLOW = ("return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;",
+SIGNED_OVERFLOW = ("return (a > (UINT32_MAX - b)) ? UINT32_MAX : (a + b);",
                    "return (uint32_t)((int32_t)a + (int32_t)b); /* planted */")
 
 

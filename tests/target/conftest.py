@@ -73,7 +73,10 @@ def target(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
     else:
         plant_bus, host_bus, proc = _real(config)
         slow = 1.0
-    plant = PlantNode(scenario, plant_bus, speed=1e6, reply_timeout_s=0.5).start()
+    # host-paced: the plant runs as fast as the drive answers, and each task cycle waits for
+    # the host's set-point, so the figures do not depend on the host's thread being on time
+    plant = PlantNode(scenario, plant_bus, speed=1e6, reply_timeout_s=0.5,
+                      host_paced=True).start()
     client = DriveClient(host_bus, timeout=0.5 * slow)
     try:
         client.wait_status(5.0 * slow)

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from host.bus_log import decode_messages
+from host.bus_log import decode_messages, on_drive_clock
 from host.drive_client import DriveError, ParamRefused
 from protocol.parameter_table import f32
 from host.parameters import all_params
@@ -58,7 +58,11 @@ def test_paper_task_meets_the_dead_beat_figures(target: Target) -> None:
     runner.configure(gains=True)
     run = runner.run()
     assert run.completed, run.stop_reason
-    s = summarize(decode_messages(run.messages), surface=runner.scenario.surface)
+    # on the drive's clock: the loopback and vcan benches run in a paused world, where the
+    # recorded wall-clock times only say how this machine scheduled the threads
+    messages = run.messages if target.name == "can" else on_drive_clock(
+        run.messages, runner.scenario.controller.joint_period)
+    s = summarize(decode_messages(messages), surface=runner.scenario.surface)
     force_step, velocity_step = s.segments[1], s.segments[2]
     assert force_step.force_settle_samples == 3, "the force loop is dead-beat in 3 samples"
     assert velocity_step.velocity_settle_samples == 2, "the velocity loop in 2"
