@@ -14,7 +14,7 @@ typedef char hdc_drive_cycle_count_check[((uint32_t)HDC_SYNC_CYCLE_MODULUS
                                           == (uint32_t)HDC_E2E_P02_CYCLE_MODULUS) ? 1 : -1];
 
 /* How much further ahead than the periods the port saw pass without a SYNC explain a SYNC may
- * be and still be the next period (sync_refused): lost SYNCs the port's timer did not count. */
+ * be and still be the next period (sync_take): lost SYNCs the port's timer did not count. */
 #define SYNC_AHEAD_WINDOW 16U
 #define TORQUE_WIRE_LIMIT ((real_t)HDC_TORQUE_WIRE_LIMIT_NM)
 #define PARAM_NO_STORE (-1.0f) /* PARAM_RESPONSE.value of a SAVE without a store */
