@@ -18,7 +18,7 @@ from hil.experiments.task_bounds import bound_violations
 def replay_sample(campaign: Campaign, sample_id: int, out: Path) -> dict[str, Any]:
     """Run the sample and write its outputs to `out`; the facts printed and in replay.json."""
     inputs = sample_inputs(campaign, sample_id)
-    rec, injected = run_lockstep(campaign, sample_run(campaign, sample_id))
+    rec, injected = run_lockstep(campaign, sample_run(campaign, sample_id, inputs))
     out.mkdir(parents=True, exist_ok=True)
     label = f"{campaign.name} sample {sample_id}"
     save_signals(rec, out / "record.npz", out / "record.csv")

@@ -58,11 +58,14 @@ def sample_inputs(campaign: Campaign, sample_id: int) -> dict[str, float]:
     return campaign.draw(plan, nominal)
 
 
-def sample_run(campaign: Campaign, sample_id: int) -> RunInputs:
-    """The run of one sample (what replay runs with figures)."""
+def sample_run(campaign: Campaign, sample_id: int,
+               values: dict[str, float] | None = None) -> RunInputs:
+    """The run of one sample (what replay runs with figures); `values`: its inputs when the
+    caller has drawn them already (sample_inputs), so they are not drawn twice."""
     plan = campaign.plan(sample_id)
-    return build_run(campaign.scenario, sample_inputs(campaign, sample_id),
-                     campaign.sample_seed(plan))
+    if values is None:
+        values = sample_inputs(campaign, sample_id)
+    return build_run(campaign.scenario, values, campaign.sample_seed(plan))
 
 
 def run_sample(campaign: Campaign, sample_id: int) -> dict[str, Any]:
@@ -80,7 +83,7 @@ def run_sample(campaign: Campaign, sample_id: int) -> dict[str, Any]:
     metrics: dict[str, float] = {}
     try:
         values = sample_inputs(campaign, sample_id)
-        rec, injected = run_lockstep(campaign, sample_run(campaign, sample_id))
+        rec, injected = run_lockstep(campaign, sample_run(campaign, sample_id, values))
         m = run_metrics(rec)
         metrics = flatten(m)
         bad = bound_violations(m, campaign.bounds)
