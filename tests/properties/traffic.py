@@ -156,8 +156,8 @@ class Traffic:
         for f in frames:
             if f.id == self._torque_id:
                 if delivered is not None and delivered.id == self._id["SYNC"]:
-                    self._sync_taken = next((k for p, k in reversed(self._sync_sent)
-                                             if p == delivered.data[:4]), self._sync_taken)
+                    sent = self._sync_order(delivered.data)
+                    self._sync_taken = self._sync_taken if sent is None else sent
                 self._collecting = (f.data[2] | f.data[3] << 8) + 1
                 if self._collecting >= 60000:
                     self._collecting = 0
@@ -467,8 +467,13 @@ class Traffic:
         counter probe cannot say which copies are stale: one is when it was sent no later than
         the last SYNC the drive took (TORQUE_CMD). A copy of a SYNC sent after it that the
         drive never got is news to it, not a replay."""
-        sent = next((k for p, k in reversed(self._sync_sent) if p == payload[:4]), None)
+        sent = self._sync_order(payload)
         return sent is not None and sent <= self._sync_taken
+
+    def _sync_order(self, payload: bytes) -> int | None:
+        """When this SYNC payload was sent (the latest send of the same bytes), if the history
+        still holds it."""
+        return next((k for p, k in reversed(self._sync_sent) if p == payload[:4]), None)
 
     def _request(self, name: str, encode: Callable[[int], Any] | None,
                  raw: bytes | None = None) -> Iterator[Event]:
