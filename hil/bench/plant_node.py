@@ -103,12 +103,7 @@ class PlantNode:
 
     def _await_torque(self, cycle: int) -> dict[str, float] | None:
         deadline = time.monotonic() + self.reply_timeout_s
-        while (remaining := deadline - time.monotonic()) > 0:
-            msg = self.bus.recv(timeout=remaining)
-            if msg is None:
-                return None
-            if msg.arbitration_id == self._setpoint_id:
-                self._setpoint_seen = True
+        while (msg := self._next_frame(deadline)) is not None:
             if msg.arbitration_id != self._torque_id:
                 continue  # the host's and the drive's other frames are not the plant's business
             try:
@@ -122,16 +117,22 @@ class PlantNode:
                 return rx.signals
         return None
 
+    def _next_frame(self, deadline: float) -> can.Message | None:
+        """The next frame before `deadline` (None when time is up), noting a host set-point."""
+        remaining = deadline - time.monotonic()
+        msg = self.bus.recv(timeout=remaining) if remaining > 0 else None
+        if msg is not None and msg.arbitration_id == self._setpoint_id:
+            self._setpoint_seen = True
+        return msg
+
     def _await_setpoint(self) -> None:
         """host_paced: the host's set-point of this task period before the task cycle runs,
         while the host sends them (one came in the last period); a host that sends none (no
         task running) is not waited for."""
         if self._host_active:
             deadline = time.monotonic() + self.reply_timeout_s
-            while not self._setpoint_seen and (remaining := deadline - time.monotonic()) > 0:
-                msg = self.bus.recv(timeout=remaining)
-                if msg is not None and msg.arbitration_id == self._setpoint_id:
-                    self._setpoint_seen = True
+            while not self._setpoint_seen and self._next_frame(deadline) is not None:
+                pass
             if not self._setpoint_seen:
                 self.stats.host_late += 1
         self._host_active = self._setpoint_seen
