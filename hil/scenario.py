@@ -6,6 +6,9 @@ the controller's nominal arm, same keys as ``[arm]``, each key defaulting to the
 ``[imperfections]``; top-level ``title``/``description`` strings are allowed.  Missing keys take
 the paper's values (see ``hil/scenarios/paper_section5.toml``).  Unknown sections or keys, wrong
 types and out-of-range values raise ScenarioError naming the key and its valid range.
+[controller] keys are named as the drive parameters they set (protocol/parameters.toml) and
+[task] keys as the signals they are the set-points of (protocol/signals.toml); a key's earlier
+name (``Ts``, ``rho = [..]``, ``torque_saturation``, ...) is refused naming the new one.
 
 ``load_scenario(path)`` reads a file, ``parse_scenario(mapping)`` an already-parsed document.
 """
@@ -66,17 +69,17 @@ class TaskSpec:
     start_point: tuple[float, float]
     direction: Literal["ccw", "cw"]
     elbow: Elbow
-    initial_normal_force: float
-    normal_force_steps: tuple[tuple[float, float], ...]
-    tangential_speed_steps: tuple[tuple[float, float], ...]
+    initial_force_normal: float
+    force_desired_steps: tuple[tuple[float, float], ...]
+    velocity_desired_steps: tuple[tuple[float, float], ...]
 
-    def normal_force_at(self, t: float) -> float:
+    def force_desired_at(self, t: float) -> float:
         """Desired normal force (N) at time t (the last step at or before t)."""
-        return _held(self.normal_force_steps, t)
+        return _held(self.force_desired_steps, t)
 
-    def tangential_speed_at(self, t: float) -> float:
+    def velocity_desired_at(self, t: float) -> float:
         """Desired tangential speed magnitude (m/s) at time t; the sign is ``direction``."""
-        return _held(self.tangential_speed_steps, t)
+        return _held(self.velocity_desired_steps, t)
 
 
 def _held(steps: tuple[tuple[float, float], ...], t: float) -> float:
@@ -89,31 +92,52 @@ def _held(steps: tuple[tuple[float, float], ...], t: float) -> float:
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Controller settings, carried for the controller (the plant does not use them)."""
+    """Controller settings, carried for the controller (the plant does not use them). Each is
+    named as the drive parameter it sets (protocol/parameters.toml), except task_delay (in
+    seconds; the drive's task_delay_ticks counts joint periods) and force_integral (false sets
+    the integral weights to 0)."""
 
-    Ts: float
+    ts: float
     joint_ratio: int
     task_delay: float
-    rho: tuple[float, float]
-    torque_saturation: float
+    rho1: float
+    rho2: float
+    tau_max1: float
+    tau_max2: float
     k_star: float
     curvature_compensation: bool
     force_integral: bool
     nominal_model: Literal["paper", "full"]
-    b0_diagonal: tuple[float, float] | None
+    b0_1: float | None
+    b0_2: float | None
     nominal_arm: ArmParams
     boundary_layer_margin: float = 1.5
     joint_rate_mapping: bool = False
     force_integral_mode: Literal["model_error", "error"] = "model_error"
     force_integral_weight: float = 0.2
-    continuous_m_d: float = 4.0
-    continuous_d_d: float = 280.0
-    continuous_velocity_gain: float = 33.0
+    cont_force_m_d: float = 4.0
+    cont_force_d_d: float = 280.0
+    cont_velocity_k_p: float = 33.0
 
     @property
     def joint_period(self) -> float:
-        """Period of the joint-level loop, Ts / joint_ratio (s)."""
-        return self.Ts / self.joint_ratio
+        """Period of the joint-level loop, ts / joint_ratio (s)."""
+        return self.ts / self.joint_ratio
+
+    @property
+    def rho(self) -> tuple[float, float]:
+        """(rho1, rho2), N m."""
+        return (self.rho1, self.rho2)
+
+    @property
+    def tau_max(self) -> tuple[float, float]:
+        """(tau_max1, tau_max2), N m."""
+        return (self.tau_max1, self.tau_max2)
+
+    @property
+    def b0(self) -> tuple[float, float] | None:
+        """(b0_1, b0_2), or None: the drive computes B0 from the nominal arm at the start."""
+        return None if self.b0_1 is None or self.b0_2 is None else (self.b0_1, self.b0_2)
 
 
 @dataclass(frozen=True)
@@ -223,28 +247,53 @@ _TASK_KEYS = {
     "start_point": _v(2, -100.0, 100.0, "m", default=(0.5, 0.3)),
     "direction": _choice("ccw", "cw", default="ccw"),
     "elbow": _choice("up", "down", default="up"),
-    "initial_normal_force": _f(0.0, 1e4, "N", default=10.0),
-    "normal_force_steps": _Key("steps", ((0.0, 10.0), (0.4, 20.0)), 0.0, 1e4, unit="N"),
-    "tangential_speed_steps": _Key("steps", ((0.0, 0.2), (1.0, 0.4)), 0.0, 10.0, unit="m/s"),
+    "initial_force_normal": _f(0.0, 1e4, "N", default=10.0),
+    "force_desired_steps": _Key("steps", ((0.0, 10.0), (0.4, 20.0)), 0.0, 1e4, unit="N"),
+    "velocity_desired_steps": _Key("steps", ((0.0, 0.2), (1.0, 0.4)), 0.0, 10.0, unit="m/s"),
 }
+# Named as the drive's parameters (protocol/parameters.toml; tests/protocol/
+# test_signal_names.py checks it), except CONTROLLER_ONLY_KEYS.
 _CONTROLLER_KEYS = {
-    "Ts": _f(0.0, 1.0, "s", default=0.01, lo_open=True),
+    "ts": _f(0.0, 1.0, "s", default=0.01, lo_open=True),
     "joint_ratio": _Key("int", 10, 1),   # and what a drive accepts: joint_ratio_refusal()
     "task_delay": _f(0.0, 1.0, "s", default=0.01),
-    "rho": _v(2, 0.0, 1e5, "N m", default=(100.0, 100.0), lo_open=True),
-    "torque_saturation": _f(0.0, 1e5, "N m", default=500.0, lo_open=True),
+    "rho1": _f(0.0, 1e5, "N m", default=100.0, lo_open=True),
+    "rho2": _f(0.0, 1e5, "N m", default=100.0, lo_open=True),
+    "tau_max1": _f(0.0, 1e5, "N m", default=500.0, lo_open=True),
+    "tau_max2": _f(0.0, 1e5, "N m", default=500.0, lo_open=True),
     "k_star": _f(0.0, 1e9, "N/m", default=1.0e4, lo_open=True),
     "curvature_compensation": _Key("bool", False),
     "force_integral": _Key("bool", True),
     "nominal_model": _choice("paper", "full", default="paper"),
-    "b0_diagonal": _v(2, 0.0, 1e4, "kg m^2", default=None, lo_open=True, optional=True),
+    "b0_1": _f(0.0, 1e4, "kg m^2", default=None, lo_open=True, optional=True),
+    "b0_2": _f(0.0, 1e4, "kg m^2", default=None, lo_open=True, optional=True),
     "boundary_layer_margin": _f(0.0, 100.0, default=1.5),
     "joint_rate_mapping": _Key("bool", False),
     "force_integral_mode": _choice("model_error", "error", default="model_error"),
     "force_integral_weight": _f(0.0, 2.0, default=0.2),
-    "continuous_m_d": _f(0.0, 1e4, "kg", default=4.0, lo_open=True),
-    "continuous_d_d": _f(0.0, 1e6, "N s/m", default=280.0),
-    "continuous_velocity_gain": _f(0.0, 1e4, "1/s", default=33.0),
+    "cont_force_m_d": _f(0.0, 1e4, "kg", default=4.0, lo_open=True),
+    "cont_force_d_d": _f(0.0, 1e6, "N s/m", default=280.0),
+    "cont_velocity_k_p": _f(0.0, 1e4, "1/s", default=33.0),
+}
+# [controller] keys that are no drive parameter: task_delay is in seconds (the drive's
+# task_delay_ticks counts joint periods), force_integral switches both integral weights off.
+CONTROLLER_ONLY_KEYS = ("task_delay", "force_integral")
+# Keys of earlier scenario files, and what they are called now (the drive parameter's name).
+RENAMED_KEYS: dict[str, dict[str, str]] = {
+    "controller": {
+        "Ts": "ts = <s>",
+        "rho": "rho1 = <N m> and rho2 = <N m> (one number each)",
+        "torque_saturation": "tau_max1 = <N m> and tau_max2 = <N m> (one number each)",
+        "b0_diagonal": "b0_1 = <kg m^2> and b0_2 = <kg m^2> (one number each)",
+        "continuous_m_d": "cont_force_m_d",
+        "continuous_d_d": "cont_force_d_d",
+        "continuous_velocity_gain": "cont_velocity_k_p",
+    },
+    "task": {
+        "normal_force_steps": "force_desired_steps",
+        "tangential_speed_steps": "velocity_desired_steps",
+        "initial_normal_force": "initial_force_normal",
+    },
 }
 _IMPERFECTION_KEYS = {
     "encoder_counts_per_rev": _Key("int", 0, 0, 2**31),
@@ -343,6 +392,17 @@ def _convert(where: str, name: str, key: _Key, value: Any) -> Any:
     return tuple(steps)
 
 
+def _refuse_renamed(label: str, section: str, unknown: list[str]) -> None:
+    """A ScenarioError naming the new key when one of `unknown` is a key's earlier name."""
+    renamed = RENAMED_KEYS.get(section, {})
+    old = next((k for k in unknown if k in renamed), None)
+    if old is not None:
+        source = ("the drive parameter's name, protocol/parameters.toml" if section == "controller"
+                  else "the signal's name, protocol/signals.toml")
+        raise ScenarioError(f"{label}: {old!r} is now called {renamed[old]} ({source}): "
+                            "rename it in the file")
+
+
 def _section(doc: Mapping[str, Any], name: str, keys: Mapping[str, _Key],
              subtables: tuple[str, ...] = ()) -> dict[str, Any]:
     label = f"[{name}]"
@@ -350,6 +410,7 @@ def _section(doc: Mapping[str, Any], name: str, keys: Mapping[str, _Key],
     if not isinstance(table, Mapping):
         raise ScenarioError(f"{label} must be a table, got {table!r}")
     unknown = [k for k in table if k not in keys and k not in subtables]
+    _refuse_renamed(label, name, unknown)
     if unknown:
         valid = ", ".join(list(keys) + [f"[{name}.{s}]" for s in subtables])
         raise ScenarioError(f"{label}: unknown key {unknown[0]!r}; valid keys: {valid}")
@@ -398,6 +459,10 @@ def _cross_checks(arm: ArmParams, sensor: SensorParams, surface: SurfaceBase,
     why = joint_ratio_refusal(ctrl.joint_ratio)
     if why is not None:
         raise ScenarioError(f"[controller] {why}: set joint_ratio to one of them")
+    if (ctrl.b0_1 is None) != (ctrl.b0_2 is None):
+        raise ScenarioError("[controller] b0_1 and b0_2 go together: give both (the nominal "
+                            "inertias of the two joints, kg m^2) or neither (the drive's B0 of "
+                            "the nominal arm at the start point)")
     dt = sim.dt
     steps = task.duration / dt
     if steps > MAX_PLANT_STEPS:
@@ -406,11 +471,11 @@ def _cross_checks(arm: ArmParams, sensor: SensorParams, surface: SurfaceBase,
             f"plant steps; at most {MAX_PLANT_STEPS:,} (3600 s at dt = 1e-4 s): shorten the "
             f"task to <= {MAX_PLANT_STEPS * dt:g} s or raise dt")
     for label, value in (("[task] duration", task.duration), ("[controller] task_delay", ctrl.task_delay),
-                         ("[controller] Ts / joint_ratio", ctrl.joint_period)):
+                         ("[controller] ts / joint_ratio", ctrl.joint_period)):
         if not _multiple(value, dt):
             raise ScenarioError(f"{label} = {value!r} s must be an integer multiple of [simulation] dt = {dt!r} s")
-    for label, steps in (("normal_force_steps", task.normal_force_steps),
-                         ("tangential_speed_steps", task.tangential_speed_steps)):
+    for label, steps in (("force_desired_steps", task.force_desired_steps),
+                         ("velocity_desired_steps", task.velocity_desired_steps)):
         if steps[-1][0] > task.duration:
             raise ScenarioError(f"[task] {label}: step time {steps[-1][0]!r} s is after duration = {task.duration!r} s")
     sp = np.array(task.start_point)
@@ -419,7 +484,7 @@ def _cross_checks(arm: ArmParams, sensor: SensorParams, surface: SurfaceBase,
         raise ScenarioError(
             f"[task] start_point = {list(task.start_point)} is {phi:.4g} m off the surface of [surface]; "
             "put it on the surface (tolerance 1e-6 m)")
-    tip = sp - (task.initial_normal_force / sensor.stiffness) * surface.normal(sp)
+    tip = sp - (task.initial_force_normal / sensor.stiffness) * surface.normal(sp)
     try:
         inverse_kinematics(arm, tip, task.elbow)
     except ValueError as exc:
@@ -450,9 +515,9 @@ def _parse(doc: Mapping[str, Any], source: str) -> Scenario:
     sim = SimulationParams(**_section(doc, "simulation", _SIMULATION_KEYS))
     t = _section(doc, "task", _TASK_KEYS)
     task = TaskSpec(duration=t["duration"], start_point=t["start_point"], direction=t["direction"],
-                    elbow=t["elbow"], initial_normal_force=t["initial_normal_force"],
-                    normal_force_steps=t["normal_force_steps"],
-                    tangential_speed_steps=t["tangential_speed_steps"])
+                    elbow=t["elbow"], initial_force_normal=t["initial_force_normal"],
+                    force_desired_steps=t["force_desired_steps"],
+                    velocity_desired_steps=t["velocity_desired_steps"])
     c = _section(doc, "controller", _CONTROLLER_KEYS, subtables=("nominal_arm",))
     ctrl_table = doc.get("controller", {})
     nominal_keys = {k: _Key(**{**spec.__dict__, "default": arm_values[k]}) for k, spec in _ARM_KEYS.items()}
@@ -470,6 +535,7 @@ def with_controller(scenario: Scenario, settings: Mapping[str, Any]) -> Scenario
     file (type, range) and the whole scenario cross-checked again."""
     label = "[controller]"
     unknown = [k for k in settings if k not in _CONTROLLER_KEYS]
+    _refuse_renamed(label, "controller", unknown)
     if unknown:
         raise ScenarioError(f"{label}: unknown key {unknown[0]!r}; valid keys: "
                             + ", ".join(_CONTROLLER_KEYS))
@@ -481,8 +547,23 @@ def with_controller(scenario: Scenario, settings: Mapping[str, Any]) -> Scenario
 
 
 def load_scenario(path: str | Path = DEFAULT_SCENARIO) -> Scenario:
-    """Read and validate a scenario TOML file (default: the paper's Section 5 set-up)."""
+    """Read and validate a scenario TOML file (default: the paper's Section 5 set-up). A file
+    read before and unchanged since (same size and modification time) is not parsed again:
+    the console and its loopback bench both load the task (a Scenario is immutable)."""
     path = Path(path)
+    try:
+        st = path.stat()
+    except OSError:
+        return _load_scenario(path)          # _load_scenario says what is wrong
+    return _cached_scenario(path.resolve(), st.st_mtime_ns, st.st_size, str(path))
+
+
+@lru_cache(maxsize=8)
+def _cached_scenario(resolved: Path, mtime_ns: int, size: int, shown: str) -> Scenario:
+    return _load_scenario(Path(shown))
+
+
+def _load_scenario(path: Path) -> Scenario:
     try:
         with path.open("rb") as fh:
             doc = tomllib.load(fh)

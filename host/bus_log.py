@@ -7,7 +7,11 @@
 Every frame goes through protocol.codec.Protocol.decode, so the E2E check (CRC, alive counter,
 length) is the same as live: a rejected frame is counted under its E2E status (a non-finite
 value under "NON_FINITE") and its signals are not used. Times are seconds since the first frame
-of the log (any frame, whatever its ID), taken from the frame timestamps as recorded.
+of the log (any frame, whatever its ID). Given the drive's joint period
+(``read_bus_log(path, joint_period_s=0.001)``) they are on the drive's clock: each frame gets the
+time of its joint cycle, counted by SYNC's cycle number (on_drive_clock), so a run recorded on a
+slow or busy machine has the same time axis as on a fast one; without it, or in a log with no
+SYNC, they are the frame timestamps as recorded (wall clock).
 
 Drive-state names come from the DBC's value table of ``drive_state`` and fault-bit names from
 protocol/faults.toml (which the drive's ``hdc_drive_fault`` enum is generated from).
@@ -22,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -41,6 +46,10 @@ DRIVE_NODE = "DRIVE"
 STATE_SIGNAL = "drive_state"
 STATE_SOURCES = ("DRIVE_STATUS", "TORQUE_CMD")   # frames that carry the drive state
 STATUS_MESSAGE = "DRIVE_STATUS"
+HELD_MESSAGES = ("TASK_SETPOINT",)               # the drive holds the last one it took
+# how far (cycles) the drive's frames may land from the cycle they name and still be timed by
+# it (on_drive_clock); beyond it the name is a corrupted frame's, and where it landed counts
+DRIVE_CLOCK_SLIP = 16
 NON_FINITE = "NON_FINITE"                         # reject key of a frame with a NaN/inf value
 # Timestamps are seconds (a Unix time or since the recording started). Beyond 2^32 s (the year
 # 2106 as a Unix time) a float64 no longer resolves a microsecond, and the frames of one cycle
@@ -170,7 +179,7 @@ class RunLog:
 
     source: str                                   # file name, or what the caller said
     start_timestamp: float                        # timestamp of the first frame, as recorded
-    duration_s: float                             # last frame - first frame
+    duration_s: float                             # last frame - first frame (task_run: the run)
     signals: dict[str, dict[str, Series]]         # message -> signal -> accepted values
     frames_total: int
     frames_by_message: dict[str, int]             # every frame with the message's ID
@@ -188,6 +197,29 @@ class RunLog:
     # first SYNC or TORQUE_CMD: a log that starts mid-run has no cycle to judge them by (the
     # drive ignores them before it knows the cycle too), so they are not counted as rejects
     unjudged_before_cycle: int = 0
+    # the joint period of the drive's clock the times are on (SYNC's cycle number x it), or
+    # None when they are the recorded timestamps
+    joint_period_s: float | None = None
+    task_time: bool = False     # t = 0 is where the drive became RUNNING
+    # ... or, in a log that starts with the drive RUNNING already, its first frame: the run's
+    # true start is not in the log (a `record` begun while a task runs)
+    joined_running: bool = False
+
+    @property
+    def time_base(self) -> str:
+        """What the times of this log count, in words (for a summary or a plot's axis)."""
+        if self.joint_period_s is None:
+            return "recorded timestamps (wall clock)"
+        return f"drive cycles (SYNC) x {self.joint_period_s * 1e3:g} ms"
+
+    @property
+    def time_origin(self) -> str:
+        """What t = 0 is, in words (for a summary or a plot's axis)."""
+        if not self.task_time:
+            return "0 = the log's first frame (the drive never ran in it)"
+        if self.joined_running:
+            return "0 = the log's first frame, the drive RUNNING already"
+        return "0 = drive RUNNING"
 
     @property
     def t_end(self) -> float:
@@ -203,16 +235,55 @@ class RunLog:
 
     def aligned_to_running(self) -> RunLog:
         """The same log with t = 0 where the drive first became RUNNING (task time), so two
-        runs overlay sample on sample; unchanged when it never ran."""
+        runs overlay sample on sample; unchanged when it never ran. On the drive's clock that
+        is the start of the first cycle the drive ran (its measurements are at t = 0)."""
         t0 = self.running_since()
-        if t0 is None or t0 == 0.0:
+        if t0 is None or self.task_time:    # never ran, or aligned already
             return self
+        joined = self.states_seen[:1] == ["RUNNING"]
+        if t0 == 0.0:
+            return dataclasses.replace(self, task_time=True, joined_running=joined)
         shift = {m: {s: Series(series.t - t0, series.y) for s, series in by.items()}
                  for m, by in self.signals.items()}
         return dataclasses.replace(
-            self, signals=shift, t_origin=self.t_origin + t0,
+            self, signals=shift, t_origin=self.t_origin + t0, task_time=True,
+            joined_running=joined,
             state_changes=[dataclasses.replace(c, t=c.t - t0) for c in self.state_changes],
             fault_changes=[dataclasses.replace(c, t=c.t - t0) for c in self.fault_changes])
+
+    def task_run(self, task_period_s: float) -> RunLog:
+        """The drive's first RUNNING stretch on task time: t = 0 where it became RUNNING, up
+        to the end of the last whole task period it ran (the host's DISARM comes a few cycles
+        after the task's last period, and those cycles are no part of the task), every series,
+        state and fault change cut to that window, whose length is duration_s and t_end.
+        Unchanged when the drive never ran in the log."""
+        if not 0 < task_period_s < math.inf:
+            raise ValueError(f"task period {task_period_s!r}: must be a finite time > 0 s")
+        runs = [i for i, c in enumerate(self.state_changes) if c.name == "RUNNING"]
+        if not runs:
+            return self
+        start = self.state_changes[runs[0]].t
+        after = self.state_changes[runs[0] + 1:]
+        stop = after[0].t if after else self.t_end
+        length = math.floor((stop - start) / task_period_s + 1e-6) * task_period_s
+        log = self.aligned_to_running()
+        edge = length - 1e-9
+
+        def cut(series: Series, held: bool) -> Series:
+            keep = (series.t >= -1e-9) & (series.t < edge)
+            if held and not keep[:1].all():   # the set-point in force at t = 0 stays in
+                first = int(np.argmax(keep)) if keep.any() else int(np.sum(series.t < 0))
+                if first > 0:
+                    keep[first - 1] = True
+            return Series(series.t[keep], series.y[keep])
+        before = [c for c in log.fault_changes if c.t < -1e-9][-1:]
+        return dataclasses.replace(
+            log, signals={m: {s: cut(x, m in HELD_MESSAGES) for s, x in by.items()}
+                          for m, by in log.signals.items()},
+            duration_s=length, t_origin=0.0,
+            state_changes=[c for c in log.state_changes if -1e-9 <= c.t < edge],
+            fault_changes=[dataclasses.replace(c, t=0.0) for c in before]
+            + [c for c in log.fault_changes if -1e-9 <= c.t < edge])
 
     def series(self, message: str, signal: str) -> Series:
         """The accepted values of one signal; empty when no frame of the message came."""
@@ -281,13 +352,14 @@ def _open_reader(path: Path) -> Iterable[can.Message]:
 
 
 def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,
-                 require_drive_frames: bool = True, fault_table: Mapping[int, str] | None = None
-                 ) -> RunLog:
+                 require_drive_frames: bool = True, fault_table: Mapping[int, str] | None = None,
+                 joint_period_s: float | None = None) -> RunLog:
     """Read and decode a bus log in any format python-can's can.LogReader supports.
 
     Raises LogFileNotFound, UnsupportedLogFormat, BusLogError (a file the reader cannot parse)
     or NoDriveFrames (no frame sent by the drive; pass require_drive_frames=False to read the
-    other nodes' frames of such a log anyway)."""
+    other nodes' frames of such a log anyway). With joint_period_s the times are on the
+    drive's clock (the module docstring)."""
     path = Path(path)
     if not path.is_file():
         raise LogFileNotFound(f"bus log {str(path)!r} not found"
@@ -296,7 +368,8 @@ def read_bus_log(path: str | Path, *, protocol: Protocol | None = None,
     reader = _open_reader(path)
     try:
         return decode_messages(reader, protocol=protocol, source=str(path),
-                               require_drive_frames=require_drive_frames, fault_table=fault_table)
+                               require_drive_frames=require_drive_frames, fault_table=fault_table,
+                               joint_period_s=joint_period_s)
     except BusLogError:
         raise
     except Exception as exc:  # the readers raise anything from ValueError to struct.error
@@ -317,12 +390,23 @@ def on_drive_clock(messages: Iterable[can.Message], joint_period_s: float,
     slower than real time (the loopback, a paused world): its recorded wall-clock times say
     how the host's threads were scheduled, not when in the run a frame was, and summaries
     that pair frames by time (the velocity nearest a force sample) would pair across cycles
-    on a loaded machine. Frames before the first SYNC count from cycle 0; the 60000-cycle
-    wrap is unwound."""
+    on a loaded machine. Frames before the first SYNC are of its cycle (a log that starts in
+    mid run has no gap before it); the 60000-cycle wrap is unwound.
+
+    The drive's own frames are timed by the cycle its TORQUE_CMD names (TORQUE_CMD(k) answers
+    SYNC(k): cycle k + 1 in the rule above; DRIVE_STATUS and the others it sends after a
+    TORQUE_CMD, that one's), not by where they landed among the other nodes' frames: a bus
+    that hands a frame to its receivers one after another (python-can's virtual bus) can let
+    the cycle master's next SYNC, sent on receiving TORQUE_CMD(k), reach the recorder first."""
     proto = protocol if protocol is not None else Protocol()
     sync_id = proto.message("SYNC").frame_id
+    torque_id = proto.message("TORQUE_CMD").frame_id
+    drive_ids = {m.frame_id for m in proto.db.messages if DRIVE_NODE in (m.senders or [])}
+    messages = list(messages)
     out: list[can.Message] = []
-    base, last, cycle, within = 0, -1, 0, 0
+    first = next((n for n in (_sync_number(m, sync_id) for m in messages) if n is not None), 0)
+    base, last, cycle, within = 0, -1, first, 0
+    answered: int | None = None       # the drive's cycle: SYNC number of its last TORQUE_CMD
     for msg in messages:
         if msg.arbitration_id == sync_id and msg.dlc >= 4 and not msg.is_remote_frame:
             number = msg.data[2] | msg.data[3] << 8
@@ -332,13 +416,30 @@ def on_drive_clock(messages: Iterable[can.Message], joint_period_s: float,
                 last = number
                 if base + number != cycle:
                     cycle, within = base + number, 0
+        own = cycle
+        if msg.arbitration_id in drive_ids and not msg.is_remote_frame:
+            if msg.arbitration_id == torque_id and msg.dlc >= 4:
+                number = msg.data[2] | msg.data[3] << 8
+                if number < SYNC_MODULUS:          # nearest to the bus's cycle: the wrap
+                    answered = cycle + (number + 1 - cycle + SYNC_MODULUS // 2) \
+                        % SYNC_MODULUS - SYNC_MODULUS // 2 - 1
+            if answered is not None and abs(answered + 1 - cycle) <= DRIVE_CLOCK_SLIP:
+                own = answered + 1
         retimed = copy.copy(msg)
-        retimed.timestamp = cycle * joint_period_s + within * 1e-6
+        retimed.timestamp = own * joint_period_s + within * 1e-6
         within += 1
         out.append(retimed)
         if msg.arbitration_id == sync_id and last >= 0:
             cycle, within = base + last + 1, 0
     return out
+
+
+def _sync_number(msg: can.Message, sync_id: int) -> int | None:
+    """The cycle number a SYNC frame carries, None for any other frame."""
+    if msg.arbitration_id != sync_id or msg.dlc < 4 or msg.is_remote_frame:
+        return None
+    number = msg.data[2] | msg.data[3] << 8
+    return number if number < SYNC_MODULUS else None
 
 
 def _check_timestamp(msg: can.Message, number: int, source: str) -> None:
@@ -357,9 +458,23 @@ def _is_protocol_frame(msg: can.Message) -> bool:
 
 def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | None = None,
                     source: str = "<messages>", require_drive_frames: bool = True,
-                    fault_table: Mapping[int, str] | None = None) -> RunLog:
-    """Decode frames in bus order (what read_bus_log does after opening the file)."""
+                    fault_table: Mapping[int, str] | None = None,
+                    joint_period_s: float | None = None) -> RunLog:
+    """Decode frames in bus order (what read_bus_log does after opening the file); with
+    joint_period_s on the drive's clock when the frames hold a SYNC (module docstring)."""
     proto = protocol if protocol is not None else Protocol()
+    clock: float | None = None
+    recorded_start = 0.0
+    if joint_period_s is not None:
+        if not 0 < joint_period_s < math.inf:
+            raise ValueError(f"joint period {joint_period_s!r}: must be a finite time > 0 s")
+        messages = list(messages)
+        for number, msg in enumerate(messages, 1):
+            _check_timestamp(msg, number, source)
+        sync_id = proto.message("SYNC").frame_id
+        if any(_sync_number(m, sync_id) is not None for m in messages):
+            recorded_start = float(messages[0].timestamp)
+            messages, clock = on_drive_clock(messages, joint_period_s, proto), joint_period_s
     db = proto.db
     names = drive_state_names(db)
     faults = dict(fault_bit_names() if fault_table is None else fault_table)
@@ -424,6 +539,8 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
         if name in CLOCK_STEPS:
             cycle_known = True
         times[name].append(t)
+        if clock is not None:       # a drive frame answers SYNC(k): it reports cycle k
+            t = max(0.0, (math.floor(t / clock + 1e-6) - 1) * clock)
         for key, value in rx.signals.items():
             values[name][key].append(float(value))
         if name in STATE_SOURCES and STATE_SIGNAL in rx.signals:
@@ -448,11 +565,12 @@ def decode_messages(messages: Iterable[can.Message], *, protocol: Protocol | Non
             for s, v in per_signal.items()}
         for m, per_signal in values.items()}
     return RunLog(
-        source=source, start_timestamp=t0 if t0 is not None else 0.0, duration_s=t_last,
+        source=source, duration_s=t_last,
+        start_timestamp=recorded_start if clock is not None else t0 if t0 is not None else 0.0,
         signals=signals, frames_total=total, frames_by_message=dict(frames),
         accepted_by_message=dict(accepted),
         rejected_by_message={m: dict(c) for m, c in rejected.items()},
         unknown_ids=dict(unknown), other_frames=other, state_changes=state_changes,
         fault_changes=fault_changes, state_names=names,
         bus_load=BusLoad(bits=bits, bitrate=bitrate, duration_s=t_last), fault_table=faults,
-        unjudged_before_cycle=unjudged)
+        unjudged_before_cycle=unjudged, joint_period_s=clock)

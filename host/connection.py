@@ -5,6 +5,7 @@ Every failure becomes a ConnectionProblem whose message says what to check."""
 from __future__ import annotations
 
 import errno
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,7 @@ class Connection:
     bus: can.BusABC
     description: str
     bench: Any = None   # hil.bench.loopback.LoopbackBench for the loopback interface
+    store_lock: "StoreLock | None" = None
 
     def close(self) -> None:
         try:
@@ -30,31 +32,100 @@ class Connection:
         finally:
             if self.bench is not None:
                 self.bench.stop()
+            if self.store_lock is not None:
+                self.store_lock.release()
+
+
+class StoreLock:
+    """The loopback drive's store file, held by one console at a time.
+
+    Each loopback console runs a drive of its own on the file; two on one file would write
+    their saves over each other while each showed its own values. The lock is an flock on
+    STORE.lock beside it, holding the owner's pid and start time for the refusal; the kernel
+    releases it when the process ends, however it ends."""
+
+    def __init__(self, store: Path) -> None:
+        import fcntl
+        import time
+        self.path = store.with_name(store.name + ".lock")
+        store.parent.mkdir(parents=True, exist_ok=True)
+        self._fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = os.pread(self._fd, 200, 0).decode(errors="replace").strip() or "?"
+            os.close(self._fd)
+            raise ConnectionProblem(
+                f"the parameter store {store} is in use by another hdcon ({owner}): two "
+                "loopback consoles on one store would save over each other. Quit that one "
+                "(`quit`), or give this one its own store: --store OTHER.bin") from None
+        os.ftruncate(self._fd, 0)
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+        os.pwrite(self._fd, f"pid {os.getpid()}, since {stamp}\n".encode(), 0)
+
+    def release(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)        # closing the descriptor drops the flock
+            self._fd = -1
 
 
 def interfaces() -> list[str]:
     return sorted(set(can.interfaces.VALID_INTERFACES) | {LOOPBACK})
 
 
+def python_can_config() -> tuple[dict[str, Any], str] | None:
+    """python-can's own configuration, as can.Bus() without arguments takes it (the variables
+    CAN_INTERFACE, CAN_CHANNEL, CAN_BITRATE, CAN_CONFIG, then the [default] section of
+    ~/can.conf, /etc/can.conf, ~/.can or ~/.canrc), and where its interface came from; None
+    when it names no interface. ConnectionProblem when it names one python-can does not have."""
+    from can import util
+    env = util.load_environment_config()
+    if env.get("interface") or env.get("bustype"):
+        source = "CAN_INTERFACE" if os.environ.get("CAN_INTERFACE") else "CAN_CONFIG"
+    else:
+        files = [os.path.expanduser(f) for f in util.CONFIG_FILES]
+        named = [f for f in files if os.path.isfile(f) and (
+            util.load_file_config(f).get("interface") or util.load_file_config(f).get("bustype"))]
+        if not named:
+            return None
+        source = named[-1].replace(os.path.expanduser("~"), "~", 1)  # the last read wins
+    try:
+        config = dict(util.load_config())
+    except (can.CanInterfaceNotImplementedError, ValueError) as e:
+        raise ConnectionProblem(f"python-can's configuration ({source}) names no interface "
+                                f"python-can has ({e}): use one of {', '.join(interfaces())}, "
+                                "or --interface") from None
+    return config, source
+
+
 def open_connection(interface: str, channel: str | None, *, bitrate: int = 1_000_000,
                     scenario: Path | None = None, store: Path | None = None,
-                    speed: float = 1.0) -> Connection:
+                    speed: float = 1.0, extra: dict[str, Any] | None = None) -> Connection:
+    """extra: more keyword arguments for can.Bus (from python-can's configuration)."""
     if interface == LOOPBACK:
         from hil.bench.loopback import LoopbackBench, StoreError
         from hil.scenario import DEFAULT_SCENARIO
+        lock = StoreLock(store) if store is not None else None   # before the drive reads it
         try:
-            bench = LoopbackBench(scenario=scenario or DEFAULT_SCENARIO, store_path=store,
-                                  speed=speed).start()
-        except FileNotFoundError as e:
-            raise ConnectionProblem(f"the loopback bench needs the native firmware library: {e}") from e
-        except StoreError as e:
-            raise ConnectionProblem(str(e)) from e
+            try:
+                bench = LoopbackBench(scenario=scenario or DEFAULT_SCENARIO, store_path=store,
+                                      speed=speed).start()
+            except FileNotFoundError as e:
+                raise ConnectionProblem("the loopback bench needs the native firmware "
+                                        f"library: {e}") from e
+            except StoreError as e:
+                raise ConnectionProblem(str(e)) from e
+        except BaseException:
+            if lock is not None:      # no drive runs on the store: the next console may
+                lock.release()
+            raise
         where = f"store {store}" if store else "no parameter store"
-        return Connection(bench.connect(), f"loopback bench (firmware in-process, {where})", bench)
+        return Connection(bench.connect(), f"loopback bench (firmware in-process, {where})", bench,
+                          store_lock=lock)
     if interface not in can.interfaces.VALID_INTERFACES:
         raise ConnectionProblem(f"no CAN interface {interface!r}: use one of "
                                 f"{', '.join(interfaces())}")
-    kwargs: dict[str, Any] = {"interface": interface}
+    kwargs: dict[str, Any] = {**(extra or {}), "interface": interface}
     if channel is not None:
         kwargs["channel"] = channel
     if interface not in ("socketcan", "virtual"):

@@ -22,13 +22,19 @@ import time
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
-import can
+from .python_can_mf4 import import_can
 
-from .connection import LOOPBACK, Connection, ConnectionProblem, interfaces, open_connection
+import_can()   # first: python-can without asammdf until an MF4 log is opened (one-shot speed)
+import can  # noqa: E402
+
+from .connection import (LOOPBACK, Connection, ConnectionProblem, interfaces, open_connection,
+                         python_can_config)
 from .drive_client import DriveClient, DriveError, ParamRefused
 from protocol.parameter_table import load_trace_signals
 from .parameters import (ParamSpec, ParamValueError, UnknownParameter, all_params, by_name,
-                         format_value, names, parse_number, parse_value, range_text)
+                         did_you_mean, format_value, names, parse_number, parse_value,
+                         range_text)
+from .recorder import LogRecorder, check_log_path
 from .trace_capture import output_kind, parse_setup, parse_trigger, write_capture
 
 HISTORY = Path.home() / ".hdcon_history"
@@ -40,6 +46,8 @@ HIDE, SHOW = "\x1b[?25l", "\x1b[?25h"
 STATE_REPORTS = 20
 STATUS_SILENCE_S = 10.0
 LOOPBACK_ANSWER_S = 3.0
+BITRATE = 1_000_000      # bit/s, the DBC's
+DEFAULTS = "<defaults>"  # in Console.unsaved_names: `defaults` restored them all
 
 
 class UsageError(ValueError):
@@ -89,16 +97,21 @@ class Console(cmd.Cmd):
     prompt = "hdcon> "
 
     def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO = sys.stdout,
-                 loaded: Any = None) -> None:
-        """scenario: the task file (`run`'s default); loaded: it already read, if the caller has."""
+                 stderr: TextIO | None = None, loaded: Any = None,
+                 json_output: bool = False) -> None:
+        """scenario: the task file (`run`'s default); loaded: it already read, if the caller has.
+        stderr: where the banner, notes and errors go (default: stdout, as in one terminal);
+        json_output: get, list, status and `run result` print JSON on stdout."""
         super().__init__(stdout=stdout)
+        self.err = stderr if stderr is not None else stdout
+        self.json_output = json_output
         self.conn = conn
         # the loopback drive is a thread of this process: its answers cannot be lost, only
         # late on a busy machine, so they are waited for longer than on a bus
         self.client = DriveClient(conn.bus, timeout=LOOPBACK_ANSWER_S) if conn.bench is not None \
             else DriveClient(conn.bus)
         self.scenario_path = scenario
-        self._recorder: tuple[can.Listener, Path, Any] | None = None
+        self._recorder: tuple[LogRecorder, Any] | None = None
         self._task: tuple[threading.Thread, threading.Event] | None = None
         self._task_runner: Any = None
         self._task_result: Any = None
@@ -106,6 +119,8 @@ class Console(cmd.Cmd):
         self._task_reported = True     # the background task's end was announced
         self.failed = False
         self.unsaved = False           # a parameter changed since the last save
+        self.unsaved_names: set[str] = set()   # which (for the warning at `quit`)
+        self._quit_warned = False
         from hil.scenario import load_scenario
         self.scenario = loaded if loaded is not None else load_scenario(scenario)
         self.geometry = _geometry(self.scenario)   # what turns joint frames into F.n and v.t
@@ -115,6 +130,17 @@ class Console(cmd.Cmd):
         self.stdout.write(text + "\n")
         self.stdout.flush()
 
+    def note(self, text: str = "") -> None:
+        """What is not the data a command asked for (banner, notes, errors): on stderr, so a
+        script's stdout holds only the answers."""
+        self.err.write(text + "\n")
+        self.err.flush()
+
+    def emit_json(self, value: object) -> None:
+        """One JSON document on one line of stdout (numpy numbers as plain numbers)."""
+        import json
+        self.say(json.dumps(_finite(value), default=_json_default, allow_nan=False))
+
     def onecmd(self, line: str) -> bool:
         from hil.scenario import ScenarioError
         from .bus_log import BusLogError
@@ -123,13 +149,13 @@ class Console(cmd.Cmd):
         except (DriveError, UsageError, ParamValueError, UnknownParameter, OSError,
                 ValueError, BusLogError, ScenarioError) as e:
             self.failed = True
-            self.say(f"error: {e}")
+            self.note(f"error: {e}")
         except KeyboardInterrupt:
-            self.say("^C")
+            self.note("^C")
         except Exception as e:  # noqa: BLE001 - a bug must not end a session (a task may run)
             self.failed = True
-            self.say(f"error: {type(e).__name__}: {e} (unexpected: please report it with the "
-                     "command you typed)")
+            self.note(f"error: {type(e).__name__}: {e} (unexpected: please report it with the "
+                      "command you typed)")
         return False
 
     def emptyline(self) -> bool:
@@ -144,9 +170,16 @@ class Console(cmd.Cmd):
             self.say(f"[run] the background task ended: {why}; `run result` for its figures")
         return stop
 
+    def commands(self) -> list[str]:
+        """The console's commands, sorted (Ctrl-D's EOF is no command to type)."""
+        return sorted({n[3:] for n in self.get_names() if n.startswith("do_") and n != "do_EOF"})
+
     def default(self, line: str) -> bool:
         self.failed = True
-        self.say(f"unknown command {line.split()[0]!r}: `help` lists the commands")
+        word = line.split()[0]
+        close = did_you_mean(word, self.commands(), 3)
+        hint = f"did you mean {' or '.join(close)}? " if close else ""
+        self.note(f"unknown command {word!r}: {hint}`help` lists the commands")
         return False
 
     def connect(self) -> bool:
@@ -154,23 +187,23 @@ class Console(cmd.Cmd):
         try:
             tid = self.client.check_table()
         except DriveError as e:
-            self.say(f"connected to {self.conn.description}, but: {e}")
+            self.note(f"connected to {self.conn.description}, but: {e}")
             return False
         try:
             st = self.client.wait_status(3.0)
         except DriveError:
-            self.say("the drive answers but sends no DRIVE_STATUS: is a cycle master (the "
-                     "plant or the bench) on the bus?")
+            self.note("the drive answers but sends no DRIVE_STATUS: is a cycle master (the "
+                      "plant or the bench) on the bus?")
             st = {"fault_bits": 0}
         origin, seq, advice = self._store_state(int(st["fault_bits"]))
-        self.say(f"connected: {self.conn.description}; drive {self.client.state() or '?'}, "
-                 f"parameter table 0x{tid:04X}, parameters: {origin}"
-                 + (f" (store #{seq})" if seq else ""))
+        self.note(f"connected: {self.conn.description}; drive {self.client.state() or '?'}, "
+                  f"parameter table 0x{tid:04X}, parameters: {origin}"
+                  + (f" (store #{seq})" if seq else ""))
         if advice:
-            self.say(f"  parameters {advice}")
+            self.note(f"  parameters {advice}")
         if int(st["fault_bits"]):
-            self.say(f"  latched faults: {', '.join(self._faults(int(st['fault_bits'])))}")
-            self._explain_faults(int(st["fault_bits"]))
+            self.note(f"  latched faults: {', '.join(self._faults(int(st['fault_bits'])))}")
+            self._explain_faults(int(st["fault_bits"]), self.note)
         return True
 
     def _store_state(self, fault_bits: int) -> tuple[str, int, str]:
@@ -191,12 +224,12 @@ class Console(cmd.Cmd):
         from .bus_log import fault_names
         return list(fault_names(bits)) or ["none"]
 
-    def _explain_faults(self, bits: int) -> None:
+    def _explain_faults(self, bits: int, say: Any = None) -> None:
         """What each latched fault means and what to check before `clear` (protocol/faults.toml)."""
         from protocol.parameter_table import load_faults
         for fault in load_faults():
             if bits & fault.mask:
-                self.say(f"  {fault.name}: {fault.meaning}; check {fault.check}")
+                (say or self.say)(f"  {fault.name}: {fault.meaning}; check {fault.check}")
 
     def _complete_names(self, text: str, choices: list[str]) -> list[str]:
         return [c for c in choices if c.startswith(text)]
@@ -205,6 +238,16 @@ class Console(cmd.Cmd):
     def do_status(self, line: str) -> None:
         """status: the drive's state, latched faults, error counters and loop timing."""
         st = self.client.wait_status(1.5)
+        if self.json_output:
+            from .bus_log import fault_names
+            origin, seq, advice = self._store_state(int(st["fault_bits"]))
+            self.emit_json({
+                "state": self.client.state(), "faults": list(fault_names(int(st["fault_bits"]))),
+                "parameters": origin, "store_sequence": seq,
+                "e2e_errors": int(st["e2e_errors"]), "deadline_misses": int(st["deadline_misses"]),
+                "joint_tick_time_us": round(float(st["joint_tick_time"]), 1),   # 0.1 us LSB
+                "host_e2e_rejects": self.client.host_e2e_rejects})
+            return
         self.say(f"state {self.client.state()}  faults {', '.join(self._faults(int(st['fault_bits'])))}")
         self._explain_faults(int(st["fault_bits"]))
         origin, seq, advice = self._store_state(int(st["fault_bits"]))
@@ -291,9 +334,15 @@ class Console(cmd.Cmd):
         values = self.client.read_many(rows)     # all read before printing
         if pattern == "changed":
             rows = [p for p in rows if values[p] != p.default]
-            if not rows:
+            if not rows and not self.json_output:
                 self.say("every parameter has its default value")
                 return
+        if self.json_output:
+            self.emit_json([{**_json_value(p, values[p]), "name": p.name,
+                             "range": range_text(p), "default": _json_value(p, p.default)["value"],
+                             "access": "ro" if p.read_only else ("live" if p.live else "locked"),
+                             "group": p.group} for p in rows])
+            return
         self.say(f"{'name':<28} {'value':>12}  {'range':<26} {'':6} group")
         for p in rows:
             v = format_value(p, values[p])
@@ -308,11 +357,23 @@ class Console(cmd.Cmd):
     def do_help(self, arg: str) -> None:
         """help [COMMAND | PARAMETER]: what a command does, or what a parameter means."""
         name = arg.strip()
+        if not name:
+            width = max(len(c) for c in self.commands())
+            self.say("commands (`help COMMAND` for one, `help PARAMETER` for a parameter):")
+            for c in self.commands():
+                if c != "exit":                        # quit's other name
+                    self.say(f"  {c:<{width}}  {_summary(getattr(self, 'do_' + c).__doc__)}")
+            return
         if name and not hasattr(self, f"do_{name}"):
             try:
                 p = by_name(name)
             except UnknownParameter:
-                pass
+                close = did_you_mean(name, self.commands() + names(), 3)
+                hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+                self.failed = True
+                self.note(f"no command or parameter is called {name!r}{hint}: `help` lists "
+                          "the commands, `list` the parameters")
+                return
             else:
                 flag = "read-only" if p.read_only else (
                     "live: may change while running" if p.live else
@@ -337,8 +398,12 @@ class Console(cmd.Cmd):
         args = _args(line)
         if not args:
             raise UsageError("get NAME...: which parameter? (`list` shows them)")
-        for name in args:
-            p = by_name(name)
+        specs = [by_name(name) for name in args]       # every name checked before a read
+        if self.json_output:
+            values = self.client.read_many(specs)
+            self.emit_json({p.name: _json_value(p, values[p]) for p in specs})
+            return
+        for p in specs:
             unit = f" {p.unit}" if p.unit and p.type == "f32" else ""
             self.say(f"{p.name} = {format_value(p, self.client.read(p))}{unit}")
 
@@ -346,16 +411,41 @@ class Console(cmd.Cmd):
         return self._complete_names(text, names())
 
     def do_set(self, line: str) -> None:
-        """set NAME VALUE: write a parameter (checked here and on the drive). Locked parameters
-        only change while the drive is IDLE, FAULT or ESTOP; `save` makes changes survive a reset."""
+        """set NAME VALUE [UNIT]: write a parameter (checked here and on the drive). A value may
+        carry a unit (`set ts 10ms`, `set tau_max1 50 N m`): it is converted to the parameter's,
+        one of another kind is refused. Locked parameters only change while the drive is IDLE,
+        FAULT or ESTOP; `save` makes changes survive a reset."""
         args = _args(line)
-        if len(args) != 2:
-            raise UsageError("set NAME VALUE")
+        if len(args) < 2:
+            raise UsageError("set NAME VALUE [UNIT]   (e.g. set ts 10ms, set rho1 80 N m)")
         p = by_name(args[0])
-        now = self.client.write(p, parse_value(p, args[1]))
-        self.unsaved = True
+        value = parse_value(p, " ".join(args[1:]))
+        self._check_bus_rates({p: value})
+        now = self.client.write(p, value)
+        self._changed(p.name)
         unit = f" {p.unit}" if p.unit and p.type == "f32" else ""
         self.say(f"{p.name} = {format_value(p, now)}{unit}")
+
+    def _check_bus_rates(self, new: dict[ParamSpec, float]) -> None:
+        """Refuse (RateRefused, before anything is written) new values of ts or joint_ratio
+        whose frames the bus cannot carry. A locked rate the drive would refuse for its state
+        anyway (ARMED, RUNNING) is left to the drive, which says why."""
+        from .bus_rate import check_rates
+        rates = {p.name: v for p, v in new.items() if p.name in ("ts", "joint_ratio")}
+        if not rates:
+            return
+        if self.client.state() in ("ARMED", "RUNNING"):
+            return
+        for name in ("ts", "joint_ratio"):
+            if name not in rates:
+                rates[name] = self.client.read(by_name(name))
+        check_rates(rates["ts"], int(rates["joint_ratio"]))
+
+    def _changed(self, *names: str) -> None:
+        """Parameters written since the last save (what `quit` warns about)."""
+        self.unsaved = True
+        self.unsaved_names.update(names)
+        self._quit_warned = False
 
     def complete_set(self, text: str, line: str, *_: Any) -> list[str]:
         words = line.split()
@@ -366,18 +456,19 @@ class Console(cmd.Cmd):
         except UnknownParameter:
             return []
         choices = [c for c, _ in p.choices] if p.type == "enum" else (
-            ["on", "off"] if p.type == "bool" else [])
+            ["true", "false"] if p.type == "bool" else [])
         return self._complete_names(text, choices)
 
     def do_save(self, line: str) -> None:
         """save: store the drive's parameters in its flash (two copies; survives a power cut)."""
         self.say(f"saved: store #{self.client.save()}")
         self.unsaved = False
+        self.unsaved_names.clear()
 
     def do_defaults(self, line: str) -> None:
         """defaults: the table's defaults (not saved until `save`)."""
         self.client.restore_defaults()
-        self.unsaved = True
+        self._changed(DEFAULTS)
         self.say("defaults restored (not saved: `save` to keep them)")
 
     def do_dump(self, line: str) -> None:
@@ -411,12 +502,15 @@ class Console(cmd.Cmd):
         if locked and state not in ("IDLE", "FAULT", "ESTOP"):
             raise UsageError(f"the drive is {state}: {', '.join(locked)} are locked; "
                              "`disarm` (or `run stop`) first; nothing was written")
+        self._check_bus_rates(dict(todo))
         unsaved_before = self.unsaved
         written, refused = self._write_all(todo)
         if refused:      # raises: what the drive refused, and what was put back
             self._roll_back(written, have, refused, unsaved_before)
         for p, v in written:
             self.say(f"  {p.name}: {format_value(p, have[p])} -> {format_value(p, v)}")
+        if written:
+            self.unsaved_names.update(p.name for p, _ in written)
         self.say(f"loaded {len(todo)} changed of {len(pairs)} parameters"
                  + (" (not saved: `save` to keep them)" if todo else ""))
 
@@ -527,34 +621,30 @@ class Console(cmd.Cmd):
                    lambda tr: render_monitor(tr.snapshot()))
 
     def do_plot(self, line: str) -> None:
-        """plot [force|velocity|torque] [SECONDS]: a live strip chart in the terminal (the last
-        200 task samples; the set-point dotted); Ctrl-C ends it."""
-        from .terminal_plot import plot
+        """plot [force|velocity|torque] [SECONDS]: a live strip chart in the terminal over the
+        last 200 task samples (time axis in s, 0 = now; the set-point dotted; y axis in the
+        signal's unit, never narrower than a few times its settling band); Ctrl-C ends it."""
+        from .live_charts import CHARTS, render_chart
         args = _args(line)
         what = args[0] if args and not args[0][0].isdigit() else "force"
         rest = args[1:] if args and not args[0][0].isdigit() else args
-        keys = {"force": ("force", "force_desired", "N"), "velocity": ("velocity",
-                "velocity_desired", "m/s"), "torque": ("tau1", "tau2", "N m")}
-        if what not in keys:
-            raise UsageError("plot force|velocity|torque [SECONDS]")
-        a, b, unit = keys[what]
-
-        def render(tr: Any) -> list[str]:
-            h = tr.history
-            head = f"{what} [{unit}] (last {len(h[a])} task samples; Ctrl-C ends)"
-            if what == "torque":      # one chart per joint: two braille traces look alike
-                return ([head, "tau1"] + plot([list(h[a])], 70, 6)
-                        + ["tau2"] + plot([list(h[b])], 70, 6))
-            return [head] + plot([list(h[a])], 70, 12, reference=list(h[b]))
-        self._live(_seconds(rest[0]) if rest else None, render)
+        if what not in CHARTS:
+            raise UsageError(f"plot {'|'.join(CHARTS)} [SECONDS]")
+        seconds = _seconds(rest[0]) if rest else None
+        period = self._rates()[1]
+        surface = self.geometry["surface"] is not None
+        self._live(seconds, lambda tr: render_chart(what, tr.history, surface=surface,
+                                                    period_s=period))
 
     def complete_plot(self, text: str, *_: Any) -> list[str]:
         return self._complete_names(text, ["force", "velocity", "torque"])
 
     # ------------------------------------------------------------ recording
     def do_record(self, line: str) -> None:
-        """record FILE [SECONDS] | record stop: log the bus to FILE in any python-can format
-        (.blf, .asc, .log, .csv, .trc, ...), in the background or for SECONDS."""
+        """record FILE [SECONDS] | record stop: log the bus to FILE, in the background or for
+        SECONDS (Ctrl-C ends it early), in a format python-can writes and `plotlog` reads back:
+        .blf, .asc, .log, .csv, .trc, .mf4 (MDF4, opens in the asammdf GUI), .db. The folder
+        must exist."""
         args = _args(line)
         if not args:
             raise UsageError("record FILE [SECONDS] | record stop")
@@ -562,50 +652,80 @@ class Console(cmd.Cmd):
             self._stop_recording()
             return
         if self._recorder is not None:
-            raise UsageError(f"already recording to {self._recorder[1]}: `record stop` first")
-        path = Path(args[0])
-        path.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            logger = can.Logger(str(path))
-        except ValueError as e:
-            from .bus_log import supported_suffixes
-            raise UsageError(f"{e}; use one of {', '.join(supported_suffixes())}") from None
-        lock = threading.Lock()
+            raise UsageError(f"already recording to {self._recorder[0].path}: `record stop` first")
+        seconds = _seconds(args[1]) if len(args) > 1 else None
+        recorder = LogRecorder(Path(args[0]))
 
         def write(msg: can.Message, rx: object) -> None:
-            with lock:
-                logger.on_message_received(msg)
-        self._recorder = (logger, path, write)
+            recorder.write(msg)
+        self._recorder = (recorder, write)
         self.client.add_listener(write)
-        if len(args) > 1:
-            time.sleep(_seconds(args[1]))
-            self._stop_recording()
-        else:
-            self.say(f"recording to {path} (`record stop` ends it)")
+        if seconds is None:
+            self.say(f"recording to {recorder.path} (`record stop` ends it)")
+            return
+        from .progress_line import ProgressLine
+        line = ProgressLine(self.stdout)     # a terminal only: a pipe gets the result alone
+        started = time.monotonic()
+        try:
+            while (elapsed := time.monotonic() - started) < seconds:
+                line.show(f"  recording {recorder.path.name}: {elapsed:.1f} of {seconds:g} s, "
+                          f"{recorder.frames:,} frames")
+                time.sleep(min(0.1, seconds - elapsed))
+        except KeyboardInterrupt:
+            line.clear()
+            self._stop_recording(f"recording interrupted (Ctrl-C) after "
+                                 f"{time.monotonic() - started:.1f} of {seconds:g} s: ")
+            return
+        line.clear()
+        self._stop_recording()
 
-    def _stop_recording(self) -> None:
+    def _stop_recording(self, why: str = "") -> None:
         if self._recorder is None:
             raise UsageError("not recording")
-        logger, path, write = self._recorder
+        recorder, write = self._recorder
         self.client.remove_listener(write)
-        time.sleep(0.05)
-        logger.stop()
         self._recorder = None
-        self.say(f"recorded {path} ({path.stat().st_size} bytes)")
+        size = recorder.stop()
+        self.say(f"{why}recorded {recorder.path} ({recorder.frames} frames, {size} bytes)")
 
     def complete_record(self, text: str, *_: Any) -> list[str]:
         return _files(text)
 
+    def _rates(self) -> tuple[float, float]:
+        """The drive's joint and task periods [s] (its ts and joint_ratio); the task file's
+        when the drive does not answer."""
+        try:     # ts is a float32 on the drive: 0.01 reads 0.009999999776
+            ts = float(f"{self.client.read(by_name('ts')):.7g}")
+            ratio = self.client.read(by_name("joint_ratio"))
+        except DriveError:
+            c = self.scenario.controller
+            return c.joint_period, c.ts
+        return ts / ratio, ts
+
+    def _read_run(self, path: str) -> Any:
+        """A recorded log on the drive's clock, cut to its run (the drive's RUNNING stretch,
+        t = 0 where it started, whole task periods); the whole log when the drive never ran."""
+        from .bus_log import read_bus_log
+        joint, task = self._rates()
+        return read_bus_log(path, joint_period_s=joint).task_run(task)
+
+    def _say_time_base(self, log: Any) -> None:
+        what = f"the run: {log.time_origin}" if log.task_time else "the whole log (the drive " \
+            "never ran in it)"
+        self.say(f"times: {log.time_base}; {what}")
+
     def do_plotlog(self, line: str) -> None:
         """plotlog LOG [PNG]: summarise a recorded log and plot it (force, velocity, torques,
-        state) to PNG (default: LOG with .png); times are task time (0 = drive RUNNING)."""
-        from .bus_log import read_bus_log
+        state) to PNG (default: LOG with .png). Times count the drive's cycles (SYNC's number x
+        its joint period, whatever the machine's speed was), 0 = drive RUNNING; the figures
+        are those of the run: the drive's RUNNING stretch, in whole task periods."""
         from .run_plots import plot_run
         from .run_summary import render_summary, summarize
         args = _args(line)
         if not args:
             raise UsageError("plotlog LOG [PNG]")
-        log = read_bus_log(args[0]).aligned_to_running()     # times in task time
+        log = self._read_run(args[0])
+        self._say_time_base(log)
         self.say(render_summary(summarize(log, **self.geometry)))
         png = Path(args[1]) if len(args) > 1 else Path(args[0]).with_suffix(".png")
         self.say(f"plot: {plot_run(log, png, **self.geometry)}")
@@ -614,15 +734,15 @@ class Console(cmd.Cmd):
         return _files(text)
 
     def do_compare(self, line: str) -> None:
-        """compare LOG_A LOG_B [PNG]: two runs side by side, and overlaid in a PNG."""
-        from .bus_log import read_bus_log
+        """compare LOG_A LOG_B [PNG]: two runs side by side, and overlaid in a PNG, each on
+        its drive's clock from the cycle it started RUNNING (as `plotlog`)."""
         from .run_plots import plot_compare
         from .run_summary import compare, summarize
         args = _args(line)
         if len(args) < 2:
             raise UsageError("compare LOG_A LOG_B [PNG]")
-        a = read_bus_log(args[0]).aligned_to_running()      # both in task time
-        b = read_bus_log(args[1]).aligned_to_running()
+        a, b = self._read_run(args[0]), self._read_run(args[1])
+        self._say_time_base(a)
         labels = (Path(args[0]).stem, Path(args[1]).stem)
         self.say(compare(summarize(a, **self.geometry),
                          summarize(b, **self.geometry), labels=labels))
@@ -631,6 +751,23 @@ class Console(cmd.Cmd):
         self.say(f"plot: {plot_compare(a, b, png, labels=labels, **self.geometry)}")
 
     def complete_compare(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
+    def do_export(self, line: str) -> None:
+        """export LOG OUT: the run in a recorded log, decoded, for other tools: OUT.csv (a
+        row per joint cycle, `name [unit]` header), OUT.mf4 (decoded signals for the asammdf
+        GUI) or OUT.mcap (JSON topics for Foxglove or PlotJuggler). Names and units are
+        protocol/signals.toml's, times the drive's clock, 0 = drive RUNNING (as `plotlog`)."""
+        from .run_export import write_export
+        args = _args(line)
+        if len(args) != 2:
+            raise UsageError("export LOG OUT.csv|OUT.mf4|OUT.mcap")
+        log = self._read_run(args[0])
+        self._say_time_base(log)
+        what = write_export(log, Path(args[1]), **self.geometry)
+        self.say(f"exported {what} -> {args[1]}")
+
+    def complete_export(self, text: str, *_: Any) -> list[str]:
         return _files(text)
 
     # ------------------------------------------------------------ tasks
@@ -652,8 +789,11 @@ class Console(cmd.Cmd):
             return
         if args[:1] == ["result"]:
             if self._task is not None and self._task[0].is_alive():
-                self.say(f"task running: t = {self._task_runner._t:.2f} s of "
-                         f"{self._task_runner.scenario.task.duration:g} s")
+                t, duration = self._task_runner._t, self._task_runner.scenario.task.duration
+                if self.json_output:
+                    self.emit_json({"running": True, "t_s": t, "duration_s": duration})
+                    return
+                self.say(f"task running: t = {t:.2f} s of {duration:g} s")
             elif self._task_result is None:
                 raise UsageError("no task has run yet: `run [TASKFILE]`")
             else:
@@ -672,15 +812,16 @@ class Console(cmd.Cmd):
             i = args.index("--record")
             if i + 1 >= len(args):
                 raise UsageError("--record needs a file")
-            record = Path(args[i + 1])
+            record = check_log_path(Path(args[i + 1]))
             del args[i:i + 2]
         gains = "--gains" in args
         background = "--background" in args
         args = [a for a in args if a not in ("--gains", "--background")]
         path = Path(args[0]) if args else self.scenario_path
         runner = TaskRunner(self.client, path)
+        info = self.note if self.json_output else self.say    # JSON mode: stdout is the result
         for name, old, new in runner.configure(gains=gains):
-            self.say(f"  {name}: {old} -> {new}")
+            info(f"  {name}: {old} -> {new}")
         duration = runner.scenario.task.duration
         stop = threading.Event()
         self._task_runner, self._task_record = runner, record
@@ -705,10 +846,10 @@ class Console(cmd.Cmd):
                 self.failed = True
                 self.say(f"task failed: {self._task_result}")
                 return
-            self.say(f"running {path.name} ({duration:g} s) in the background: "
-                     "`run result`, `run stop`")
+            info(f"running {path.name} ({duration:g} s) in the background: "
+                 "`run result`, `run stop`")
             return
-        self.say(f"running {path.name} ({duration:g} s) ...")
+        info(f"running {path.name} ({duration:g} s) ...")
 
         tty = bool(getattr(self.stdout, "isatty", lambda: False)())
 
@@ -716,14 +857,13 @@ class Console(cmd.Cmd):
             if tty:                      # a pipe or a log gets no carriage-return counter
                 self.stdout.write(f"\r  t = {frac * duration:5.2f} s")
                 self.stdout.flush()
-        try:
-            result = runner.run(progress, stop=stop)
-        except KeyboardInterrupt:
-            stop.set()
-            self.say(f"\n  run interrupted: the drive was disarmed; drive "
-                     f"{self.client.state() or '?'}")
-            return
+        result = runner.run(progress, stop=stop)
         self._task_result = result
+        if result.interrupted:
+            self.say(f"\n  run interrupted (Ctrl-C) at t = {runner._t:.2f} s: drive "
+                     f"{self.client.state() or '?'}"
+                     + "".join(f"; {spec.name} back to {format_value(spec, value)}"
+                               for spec, value in runner.restored))
         self._report(result, runner)
 
     def _report(self, result: Any, runner: Any) -> None:
@@ -731,17 +871,47 @@ class Console(cmd.Cmd):
         from .run_summary import render_summary, summarize
         if isinstance(result, Exception):
             self.failed = True
-            self.say(f"task failed: {result}")
+            if self.json_output:
+                self.emit_json({"running": False, "completed": False, "error": str(result)})
+            self.note(f"task failed: {result}")
+            return
+        if self.json_output:
+            self._report_json(result, runner)
             return
         self.say(f"\r  {result.stop_reason} in {result.wall_s:.1f} s wall clock")
         if self._task_record is not None:
-            self._task_record.parent.mkdir(parents=True, exist_ok=True)
-            with can.Logger(str(self._task_record)) as logger:
-                for msg in result.messages:
-                    logger.on_message_received(msg)
+            recorder = LogRecorder(self._task_record)
+            for msg in result.messages:
+                recorder.write(msg)
+            recorder.stop()
             self.say(f"  frames recorded in {self._task_record}")
-        log = decode_messages(result.messages, source=str(runner.path))
+        c = runner.scenario.controller
+        log = decode_messages(result.messages, source=str(runner.path),
+                              joint_period_s=c.joint_period).task_run(c.ts)
+        self._say_time_base(log)
         self.say(render_summary(summarize(log, **_geometry(runner.scenario))))
+        if not result.completed:
+            self.failed = True
+
+    def _report_json(self, result: Any, runner: Any) -> None:
+        """`run result` as one JSON document: how the run ended and its summary (the figures
+        `run result` prints, in the units their names carry)."""
+        import dataclasses
+        from .bus_log import decode_messages
+        from .run_summary import summarize
+        if self._task_record is not None:
+            recorder = LogRecorder(self._task_record)
+            for msg in result.messages:
+                recorder.write(msg)
+            recorder.stop()
+        c = runner.scenario.controller
+        log = decode_messages(result.messages, source=str(runner.path),
+                              joint_period_s=c.joint_period).task_run(c.ts)
+        summary = dataclasses.asdict(summarize(log, **_geometry(runner.scenario)))
+        self.emit_json({"running": False, "completed": bool(result.completed),
+                        "stop_reason": result.stop_reason, "wall_s": result.wall_s,
+                        "record": str(self._task_record) if self._task_record else None,
+                        "summary": summary})
         if not result.completed:
             self.failed = True
 
@@ -776,6 +946,7 @@ class Console(cmd.Cmd):
         elif sub == "arm":
             trig = parse_trigger(rest)
             self.client.trace_arm(trig.mode, trig.source, trig.level, trig.pretrigger_pct)
+            self._trace_trigger = trig          # for the title and marker of `trace get`
             self.say(f"trace armed: {trig.mode.lower()}"
                      + (f" on {trig.source} {trig.level:g}" if trig.source else ""))
         elif sub == "status":
@@ -788,8 +959,16 @@ class Console(cmd.Cmd):
         elif sub == "get":
             path = Path(rest[0] if rest else "trace.png")
             output_kind(path)                       # a wrong suffix fails before the download
-            cap = self.client.trace_download(self.scenario.controller.joint_period)
-            write_capture(cap, path)
+            from .progress_line import ProgressLine
+            line = ProgressLine(self.stdout)
+            try:
+                cap = self.client.trace_download(
+                    self.scenario.controller.joint_period,
+                    progress=lambda done: line.show(f"  trace get: {done * 100:3.0f} % "
+                                                    "downloaded", force=done >= 1.0))
+            finally:
+                line.clear()
+            write_capture(cap, path, trigger=getattr(self, "_trace_trigger", None))
             self.say(f"trace: {cap.values.shape[0]} samples of {', '.join(cap.signals)} -> {path}")
         else:
             raise UsageError("trace signals|setup|arm|status|get|abort")
@@ -804,14 +983,27 @@ class Console(cmd.Cmd):
 
     # ------------------------------------------------------------ leaving
     def do_quit(self, line: str) -> bool:
-        """quit: leave the console (the drive keeps its state)."""
-        return True
+        """quit: leave the console (the drive keeps its state). With parameter changes not
+        saved, the first `quit` says so and stays; a second one leaves without saving."""
+        if not self.unsaved or self._quit_warned:
+            return True
+        self._quit_warned = True
+        names = sorted(self.unsaved_names - {DEFAULTS})
+        changed = ", ".join((["the defaults restored"] if DEFAULTS in self.unsaved_names else [])
+                            + ([", ".join(names) + " changed"] if names else [])) \
+            or "parameters changed"
+        kept = ("the loopback bench's drive ends with this console, so they are lost"
+                if self.conn.bench is not None else
+                "the drive keeps them only until it is reset or powered off")
+        self.note(f"not saved: {changed} since the last save; {kept}. `save` keeps "
+                  "them; `quit` again leaves without saving")
+        return False
 
     do_exit = do_quit
 
     def do_EOF(self, line: str) -> bool:
-        self.say()
-        return True
+        self.note()
+        return self.do_quit(line)
 
     def close(self) -> None:
         if self._task is not None and self._task[0].is_alive():
@@ -820,6 +1012,56 @@ class Console(cmd.Cmd):
         if self._recorder is not None:
             self._stop_recording()
         self.client.close()
+
+
+def _summary(doc: str | None, width: int = 66) -> str:
+    """A command's one line for `help`: the first sentence of what its docstring says after
+    the usage ("get NAME...: read parameters from the drive." -> "read parameters from the
+    drive"), cut to `width` characters."""
+    lines = (doc or "").strip().splitlines()
+    if not lines:
+        return ""
+    usage, colon, what = lines[0].partition(": ")
+    # a usage of several lines (trace, run) goes on with lines that start with | or [
+    rest = [ln for ln in lines[1:] if not ln.strip().startswith(("|", "["))]
+    text = " ".join([what] + lines[1:]) if colon else " ".join(rest) or lines[0]
+    text = " ".join(text.split())
+    end = text.find(". ")
+    text = text[:end] if end >= 0 else text.rstrip(".")
+    return text if len(text) <= width else text[:width - 3].rstrip(" ,;(") + "..."
+
+
+def _json_value(p: ParamSpec, v: float) -> dict[str, Any]:
+    """A parameter value for JSON: a number in the table's unit, an enum's name, a bool."""
+    if p.type == "enum":
+        value: Any = p.choice_name(v) or v
+    elif p.type == "bool":
+        value = bool(v)
+    elif p.is_integer:
+        value = int(v)
+    else:
+        value = float(v)
+    return {"value": value, "unit": p.unit}
+
+
+def _finite(x: Any) -> Any:
+    """NaN and infinities (a figure a run did not have) as null: JSON has no NaN."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if hasattr(x, "item"):
+        return _finite(x.item())
+    return x
+
+
+def _json_default(x: Any) -> Any:
+    """numpy scalars and tuples of them, for json.dumps."""
+    if hasattr(x, "item"):
+        return x.item()
+    raise TypeError(f"{type(x).__name__} is not JSON")
 
 
 def _geometry(scenario: Any) -> dict[str, Any]:
@@ -865,6 +1107,21 @@ def _save_history(readline: Any) -> None:
         pass
 
 
+def version_text() -> str:
+    """hdcon's version, the parameter table it speaks and the DBC's VERSION (read as text:
+    `--version` opens no bus and loads no database)."""
+    from importlib import metadata
+    from protocol.dbc import DBC_PATH
+    from protocol.parameter_table import table_id
+    try:
+        version = metadata.version("hybrid-drive")
+    except metadata.PackageNotFoundError:
+        version = "(not installed)"
+    dbc = next((ln.split('"')[1] for ln in DBC_PATH.read_text().splitlines()
+                if ln.startswith("VERSION ")), "?")
+    return f"hdcon {version} (parameter table 0x{table_id():04X}, protocol {dbc})"
+
+
 def parser() -> argparse.ArgumentParser:
     from hil.scenario import DEFAULT_SCENARIO
     p = argparse.ArgumentParser(prog="hdcon", description=__doc__.split("\n\n")[0],
@@ -872,17 +1129,46 @@ def parser() -> argparse.ArgumentParser:
                                 epilog="commands: " + ", ".join(
                                     n[3:] for n in dir(Console) if n.startswith("do_")
                                     and n != "do_EOF"))
-    p.add_argument("--interface", "-i", default=LOOPBACK,
-                   help=f"python-can interface, or {LOOPBACK!r} (default): {', '.join(interfaces())}")
+    p.add_argument("--interface", "-i", default=None,
+                   help=f"python-can interface, or {LOOPBACK!r}: {', '.join(interfaces())}; "
+                   "default: python-can's configuration (CAN_INTERFACE, ~/.canrc), else "
+                   f"{LOOPBACK}")
     p.add_argument("--channel", "-c", default=None, help="channel, e.g. vcan0, can0, PCAN_USBBUS1")
-    p.add_argument("--bitrate", type=int, default=1_000_000, help="for adapters (default 1 Mbit/s)")
+    p.add_argument("--bitrate", type=int, default=None,
+                   help=f"for adapters (default: python-can's configuration, else {BITRATE})")
     p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO,
                    help="task file: the loopback bench's arm and surface, `run`'s default")
     p.add_argument("--store", type=Path, default=DEFAULT_STORE,
                    help=f"loopback: the drive's parameter store file (default {DEFAULT_STORE})")
     p.add_argument("--speed", type=float, default=1.0, help="loopback: at most this x real time")
+    p.add_argument("--json", action="store_true",
+                   help="get, list, status and `run result` print one JSON document each")
+    p.add_argument("--version", action="version", version=version_text(),
+                   help="the console's version, parameter table and protocol, then exit")
     p.add_argument("command", nargs=argparse.REMAINDER, help="a console command to run and exit")
     return p
+
+
+def _choose_bus(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
+    """Fill in args.interface, .channel and .bitrate where the command line left them out:
+    from python-can's configuration (as can.Bus() takes it), else the loopback bench and 1
+    Mbit/s. Returns the configuration's other can.Bus arguments and where it came from ('' when
+    it was not used)."""
+    extra: dict[str, Any] = {}
+    source = ""
+    if args.interface is None:
+        args.interface = LOOPBACK
+        configured = python_can_config()
+        if configured is not None:
+            config, source = configured
+            args.interface = str(config.pop("interface"))
+            channel = config.pop("channel", None)
+            bitrate = config.pop("bitrate", None)
+            args.channel = args.channel if args.channel is not None else channel
+            args.bitrate = args.bitrate if args.bitrate is not None else bitrate
+            extra = config
+    args.bitrate = int(args.bitrate) if args.bitrate is not None else BITRATE
+    return extra, source
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -890,11 +1176,24 @@ def main(argv: list[str] | None = None) -> int:
     from hil.bench.in_process_drive import FirmwareError
     from hil.scenario import ScenarioError, load_scenario
     args = parser().parse_args(argv)
+    named = args.interface is not None
+    try:
+        extra, source = _choose_bus(args)
+    except ConnectionProblem as e:
+        print(f"hdcon: {e}", file=sys.stderr)
+        return 2
     if args.interface == LOOPBACK and args.channel is not None:
         # tuning a simulation while believing it is vcan0 is the worst mistake to allow
-        print(f"hdcon: --channel {args.channel} needs --interface (e.g. --interface socketcan "
-              f"--channel {args.channel}); without it hdcon starts the loopback bench",
-              file=sys.stderr)
+        if named:
+            print(f"hdcon: the loopback bench has no channel: it is the drive and arm in this "
+                  f"process, not a bus; drop --channel {args.channel}, or name the bus's "
+                  f"interface (e.g. --interface socketcan --channel {args.channel})",
+                  file=sys.stderr)
+        else:
+            print(f"hdcon: --channel {args.channel} needs --interface (e.g. --interface "
+                  f"socketcan --channel {args.channel}), or python-can's configuration "
+                  "(CAN_INTERFACE, ~/.canrc); without either hdcon starts the loopback bench",
+                  file=sys.stderr)
         return 2
     if not args.speed > 0:
         print("hdcon: --speed must be > 0 (1 = real time)", file=sys.stderr)
@@ -908,7 +1207,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         conn = open_connection(args.interface, args.channel, bitrate=args.bitrate,
-                               scenario=args.scenario, store=args.store, speed=args.speed)
+                               scenario=args.scenario, store=args.store, speed=args.speed,
+                               extra=extra)
     except ConnectionProblem as e:
         print(f"hdcon: {e}", file=sys.stderr)
         return 2
@@ -916,7 +1216,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hdcon: --scenario {args.scenario}: the loopback bench's drive refuses it: {e}",
               file=sys.stderr)
         return 2
-    console = Console(conn, args.scenario, loaded=scenario)
+    if source:
+        conn.description += f" (python-can's configuration: {source})"
+    console = Console(conn, args.scenario, loaded=scenario, stderr=sys.stderr,
+                      json_output=args.json)
     try:
         ok = console.connect()
         if args.command:
@@ -934,17 +1237,24 @@ def main(argv: list[str] | None = None) -> int:
                     if console.failed:
                         break
             if console.unsaved and args.interface == LOOPBACK:
-                console.say("note: not saved, so gone with this process: chain `\\; save`")
+                console.note("note: not saved, so gone with this process: chain `\\; save`")
             return 1 if console.failed else 0
-        _readline(console)
-        console.say("type `help` for the commands, Tab completes, `quit` leaves")
+        script = not sys.stdin.isatty()
+        if script:
+            # commands piped in (`hdcon < tune.txt`): no prompt in the output, every command
+            # run, and the exit code says whether any of them failed, as `sh` scripts are
+            # checked in CI
+            console.prompt = ""
+        else:
+            _readline(console)
+            console.note("type `help` for the commands, Tab completes, `quit` leaves")
         while True:
             try:
                 console.cmdloop()
                 break
             except KeyboardInterrupt:
-                console.say("^C")
-        return 0
+                console.note("^C")
+        return 1 if script and console.failed else 0
     finally:
         console.close()
         conn.close()

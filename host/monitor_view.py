@@ -9,8 +9,9 @@
 exactly ``width`` characters. The drive-state name comes from the DBC's value table, the fault
 names from the core's hdc_drive_fault enum (host.bus_log), both at run time.
 
-What "F" and "v" are: as in host.run_summary, |F| and the tip speed |v| (against |v_d|)
-without a surface, F.n and v.t with one. The tracker samples its history deques (force,
+What "F" and "v" are: as in host.run_summary, force_magnitude |F| and tip_speed |v| (against
+|v_d|) without a surface, force_normal and velocity_tangential with one; every label is the
+signal's name in protocol/signals.toml, and its unit comes from there. The tracker samples its history deques (force,
 F_d, velocity, v_d, tau1, tau2) once per FORCE_MEAS, i.e. at the task rate.
 """
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 
 from hil.plant.surface import Surface
 from host.bus_log import drive_state_names, fault_bit_names, fault_names, state_name
+from protocol import signals
 from protocol.codec import FrameRejected, Protocol, ProtocolError, Received, load_database
 from host.run_summary import Arm, tip_kinematics
 from host.terminal_plot import sparkline
@@ -33,7 +35,7 @@ from host.terminal_plot import sparkline
 __all__ = ["Telemetry", "TelemetryTracker", "render_monitor", "MONITOR_WIDTH", "MONITOR_LINES",
            "STALE_STATUS_S", "HISTORY_KEYS"]
 
-MONITOR_WIDTH = 70
+MONITOR_WIDTH = 78
 MONITOR_LINES = 9
 STALE_STATUS_S = 0.1       # DRIVE_STATUS is 10 ms; ten periods without one is stale
 HISTORY_KEYS = ("force", "force_desired", "velocity", "velocity_desired", "tau1", "tau2")
@@ -58,8 +60,8 @@ class Telemetry:
     joint_tick_time_us: float | None = None
     frames_per_s: float = 0.0
     status_age_s: float | None = None      # since the last DRIVE_STATUS
-    force_label: str = "|F|"
-    velocity_label: str = "|v|"
+    force_label: str = "force_magnitude"      # the signal `force` is (protocol/signals.toml)
+    velocity_label: str = "tip_speed"
     force_history: tuple[float, ...] = ()
 
 
@@ -73,15 +75,22 @@ def _fit(text: str, width: int) -> str:
     return text[:width].ljust(width)
 
 
+def _quantity(name: str, x: float | None, fmt: str, name_w: int = 20) -> str:
+    """One signal as the table names it: `force_normal      20.000 N  `."""
+    u = signals.unit(name)
+    return f"{name:<{name_w}}{_num(x, fmt, 9)} {u:<4}"
+
+
 def render_monitor(tel: Telemetry, width: int = MONITOR_WIDTH) -> list[str]:
-    """The monitor frame: MONITOR_LINES lines of exactly `width` characters."""
+    """The monitor frame: MONITOR_LINES lines of exactly `width` characters. Every value is
+    labelled with its name and unit in protocol/signals.toml."""
     state = tel.drive_state or "--"
     faults = ", ".join(tel.fault_names) if tel.fault_names else (
         "none" if tel.status_age_s is not None else "--")     # no DRIVE_STATUS yet: unknown
     cycle = str(tel.cycle) if tel.cycle is not None else "--"
 
-    def err(x: float | None, xd: float | None, fmt: str, w: int) -> str:
-        return _num(xd - x if x is not None and xd is not None else None, fmt, w)
+    def err(x: float | None, xd: float | None, fmt: str) -> str:
+        return _num(xd - x if x is not None and xd is not None else None, fmt, 8)
 
     if tel.status_age_s is None:
         age = "status   never"
@@ -90,23 +99,27 @@ def render_monitor(tel: Telemetry, width: int = MONITOR_WIDTH) -> list[str]:
         age = f"status age {tel.status_age_s:6.2f} s{stale}"
     e2e_drive = str(tel.drive_e2e_errors) if tel.drive_e2e_errors is not None else "--"
     misses = str(tel.deadline_misses) if tel.deadline_misses is not None else "--"
-    spark_w = max(1, width - 7)
+    label = f"{tel.force_label} "
+    spark_w = max(1, width - len(label) - 2)
     hist = tel.force_history
     finite = [x for x in hist if math.isfinite(x)]
-    span = f"{min(finite):.4g} .. {max(finite):.4g} N" if finite else "--"
+    span = f"{min(finite):.4g} .. {max(finite):.4g} {signals.unit(tel.force_label)}" \
+        if finite else "--"
 
     rows = [
         f"HDC drive monitor{'cycle ' + cycle:>{width - 17}}",
         f"state  {state:<10}  faults {faults}",
-        f"force  {tel.force_label:<3} {_num(tel.force, '9.3f', 9)} N   F_d {_num(tel.force_desired, '9.3f', 9)} N"
-        f"   err {err(tel.force, tel.force_desired, '+9.3f', 9)} N",
-        f"speed  {tel.velocity_label:<3} {_num(tel.velocity, '9.4f', 9)} m/s v_d {_num(tel.velocity_desired, '9.4f', 9)} m/s"
-        f" err {err(tel.velocity, tel.velocity_desired, '+9.4f', 9)} m/s",
-        f"torque tau1 {_num(tel.tau1, '+9.2f', 9)} Nm   tau2 {_num(tel.tau2, '+9.2f', 9)} Nm",
+        f"{_quantity(tel.force_label, tel.force, '9.3f')} "
+        f"{_quantity('force_desired', tel.force_desired, '9.3f', 17)}"
+        f"err {err(tel.force, tel.force_desired, '+8.3f')}",
+        f"{_quantity(tel.velocity_label, tel.velocity, '9.4f')} "
+        f"{_quantity('velocity_desired', tel.velocity_desired, '9.4f', 17)}"
+        f"err {err(tel.velocity, tel.velocity_desired, '+8.4f')}",
+        f"{_quantity('tau1', tel.tau1, '+9.2f')} {_quantity('tau2', tel.tau2, '+9.2f', 17)}",
         f"E2E    drive {e2e_drive:>5}   host {tel.host_e2e_errors:>5}   deadline misses {misses:>5}",
         f"tick max{_num(tel.joint_tick_time_us, '7.1f', 7)} us  bus {tel.frames_per_s:7.0f} frames/s   {age}",
-        f"force history ({len(hist)} samples at the task rate): {span}",
-        f"F    [{sparkline(hist, spark_w)}]",
+        f"{tel.force_label} history ({len(hist)} samples at the task rate): {span}",
+        f"{label}[{sparkline(hist, spark_w)}]",
     ]
     return [_fit(r, width) for r in rows]
 
@@ -248,6 +261,6 @@ class TelemetryTracker:
             joint_tick_time_us=status.values.get("joint_tick_time") if status else None,
             frames_per_s=len(recent) / self.rate_window_s,
             status_age_s=(now - status.t) if status is not None and status.t is not None else None,
-            force_label="F.n" if self.surface is not None else "|F|",
-            velocity_label="v.t" if self.surface is not None else "|v|",
+            force_label="force_normal" if self.surface is not None else "force_magnitude",
+            velocity_label="velocity_tangential" if self.surface is not None else "tip_speed",
             force_history=tuple(self.history["force"]))

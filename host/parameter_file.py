@@ -91,7 +91,7 @@ def read_dump(path: Path) -> tuple[list[tuple[ParamSpec, float]], list[str]]:
             spelled[p] = name
             if p.read_only:
                 raise ParamValueError(f"{p.name} is read-only")
-            text = ("on" if raw else "off") if isinstance(raw, bool) else str(raw)
+            text = ("true" if raw else "false") if isinstance(raw, bool) else str(raw)
             pairs[p] = parse_value(p, text)
         except (UnknownParameter, ParamValueError) as e:
             problems.append(str(e))

@@ -9,6 +9,7 @@ import re
 from protocol.parameter_table import ParamSpec, f32, load_parameters, table_id
 
 __all__ = ["ParamSpec", "ParamValueError", "UnknownParameter", "by_name", "by_id", "names",
+           "did_you_mean",
            "parse_number", "parse_value", "format_value", "range_text", "table_id", "all_params"]
 
 _TRUE = {"1", "true", "on", "yes"}
@@ -20,10 +21,20 @@ _NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?
 F32_MAX = 3.4028234663852886e38      # the largest finite float32: what a value travels as
 
 
+def did_you_mean(word: str, known: list[str], n: int = 3) -> list[str]:
+    """The known words closest to a mistyped one, as a shell's "did you mean": the near
+    spellings (difflib), then the names that contain it."""
+    import difflib
+    key = word.lower()
+    close = difflib.get_close_matches(key, known, n=n, cutoff=0.6)
+    close += [k for k in known if key and key in k and k not in close]
+    return close[:n]
+
+
 class UnknownParameter(KeyError):
     def __init__(self, name: str) -> None:
-        close = [p.name for p in load_parameters() if name.lower() in p.name]
-        hint = f"; did you mean {', '.join(close[:5])}?" if close else "; `list` shows them all"
+        close = did_you_mean(name, names(), 5)
+        hint = f"; did you mean {', '.join(close)}?" if close else "; `list` shows them all"
         super().__init__(f"no parameter {name!r}{hint}")
 
     def __str__(self) -> str:
@@ -64,7 +75,7 @@ def range_text(p: ParamSpec) -> str:
     if p.type == "enum":
         return " | ".join(name for name, _ in p.choices)
     if p.type == "bool":
-        return "on | off"
+        return "true | false"
     unit = f" {p.unit}" if p.unit else ""
     return f"{p.min:g} .. {p.max:g}{unit}"
 
@@ -76,7 +87,10 @@ def parse_number(text: str) -> float | None:
 
 
 def parse_value(p: ParamSpec, text: str) -> float:
-    """The wire value of what a person typed: a number, an enum name, on/off."""
+    """The wire value of what a person typed: a number, with or without a unit (`10ms`,
+    `50 N m`: converted to the parameter's unit, another dimension refused), an enum name,
+    true/false (on/off, yes/no, 1/0 too)."""
+    from .units import UnitError, to_unit
     t = text.strip()
     if p.read_only:
         raise ParamValueError(f"{p.name} is read-only")
@@ -84,17 +98,23 @@ def parse_value(p: ParamSpec, text: str) -> float:
         for name, v in p.choices:
             if t.lower() == name:
                 return float(v)
-        raise ParamValueError(f"{p.name} takes {range_text(p)}, not {text!r}")
+        close = did_you_mean(t, [c for c, _ in p.choices], 2)
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        raise ParamValueError(f"{p.name} takes {range_text(p)}, not {text!r}{hint}")
     if p.type == "bool":
         if t.lower() in _TRUE:
             return 1.0
         if t.lower() in _FALSE:
             return 0.0
-        raise ParamValueError(f"{p.name} takes on or off, not {text!r}")
-    v = parse_number(t)
+        raise ParamValueError(f"{p.name} takes true or false, not {text!r}")
+    try:
+        v = to_unit(t, p.unit)
+    except UnitError as e:
+        raise ParamValueError(f"{p.name}: {e}") from None
     if v is None:
         raise ParamValueError(f"{p.name} takes a number in {range_text(p)} (digits 0-9, "
-                              f"optional sign, point and exponent), not {text!r}")
+                              f"optional sign, point and exponent, and a unit if you like), "
+                              f"not {text!r}")
     if not math.isfinite(v) or abs(v) > F32_MAX:
         # refused before the float32 rounding, which cannot hold it (1e39)
         raise ParamValueError(f"{p.name} = {t} is out of range: {range_text(p)}")
@@ -112,7 +132,7 @@ def format_value(p: ParamSpec, v: float) -> str:
     if p.type == "enum":
         return p.choice_name(v) or f"?{v:g}"
     if p.type == "bool":
-        return "on" if v else "off"
+        return "true" if v else "false"
     if p.is_integer:
         return str(int(v))
     return f"{v:.6g}"

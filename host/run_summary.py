@@ -135,11 +135,13 @@ class TaskSignals:
 
     @property
     def force_label(self) -> str:
-        return "F.n" if self.has_surface else "|F|"
+        """The name of `force` in protocol/signals.toml."""
+        return "force_normal" if self.has_surface else "force_magnitude"
 
     @property
     def velocity_label(self) -> str:
-        return "v.t" if self.has_surface else "|v|"
+        """The name of `velocity` in protocol/signals.toml."""
+        return "velocity_tangential" if self.has_surface else "tip_speed"
 
 
 def task_signals(log: RunLog, *, surface: Surface | None = None, arm: Arm = Arm()) -> TaskSignals:
@@ -374,10 +376,10 @@ def _metric_rows(s: RunSummary) -> list[tuple[str, object]]:
         rows.append((head + "vel rms err [m/s]", g.velocity_rms_mps))
         rows.append((head + "vel overshoot [%]", g.velocity_overshoot_pct))
         rows.append((head + "vel settle [samples]", g.velocity_settle_samples))
-        rows.append((head + "peak |tau1| [Nm]", g.peak_tau_Nm[0]))
-        rows.append((head + "peak |tau2| [Nm]", g.peak_tau_Nm[1]))
-    rows.append(("peak |tau1| [Nm]", s.peak_tau_Nm[0]))
-    rows.append(("peak |tau2| [Nm]", s.peak_tau_Nm[1]))
+        rows.append((head + "peak |tau1| [N m]", g.peak_tau_Nm[0]))
+        rows.append((head + "peak |tau2| [N m]", g.peak_tau_Nm[1]))
+    rows.append(("peak |tau1| [N m]", s.peak_tau_Nm[0]))
+    rows.append(("peak |tau2| [N m]", s.peak_tau_Nm[1]))
     for name, dt in s.time_in_state_s.items():
         rows.append((f"time {name} [s]", dt))
     rows.append(("E2E rejects host (total)", s.host_e2e_total))

@@ -8,7 +8,10 @@ from the host: what the console's `run` does.
 3. The set-points follow the drive's cycle, not the wall clock: when TORQUE_CMD(k) shows the
    middle of a task period, the host sends the set-point of the next task instant, so it is
    in the drive before that tick however fast or slow the bench runs.
-4. After the task's duration, DISARM; the frames seen are returned for the summary.
+4. At the drive's cycle k0 + duration / T_joint (seen in its TORQUE_CMD), DISARM; the drive's
+   supervision limit loosened for the run is put back, whatever ended it (Ctrl-C included);
+   the frames seen up to that TORQUE_CMD (the task, on the drive's clock) are returned for the
+   summary and `run --record`.
 """
 from __future__ import annotations
 
@@ -47,6 +50,7 @@ class TaskRun:
     stop_reason: str = ""
     duration_s: float = 0.0
     wall_s: float = 0.0
+    interrupted: bool = False      # Ctrl-C ended it (the drive was disarmed all the same)
 
 
 def task_parameters(scenario_path: Path) -> dict[int, float]:
@@ -85,6 +89,9 @@ class TaskRunner:
         self.started = threading.Event()   # set once the drive is RUNNING, or the start failed
         self.ran = False                   # the drive became RUNNING for this run
         self.restore: list[tuple[ParamSpec, float]] = []   # the operator's values, put back
+        self.restored: list[tuple[ParamSpec, float]] = []  # ... and those that were
+        self._cycles_total = round(self.scenario.task.duration / self.tj)
+        self._ended = threading.Event()    # the drive's clock reached the task's end
 
     def configure(self, progress: Callable[[str], None] = lambda s: None, *,
                   gains: bool = False) -> list[tuple[str, str, str]]:
@@ -98,8 +105,10 @@ class TaskRunner:
             raise DriveError(f"the drive is {state}: a task starts from IDLE "
                              + ("(`clear` the fault first)" if state in ("FAULT", "ESTOP")
                                 else "(`disarm` first)"))
+        from .bus_rate import check_rates
         changes = []
         wanted = task_parameters(self.path)
+        check_rates(wanted[by_name("ts").id], int(wanted[by_name("joint_ratio").id]))
         age = by_name("setpoint_max_age")
         wanted[age.id] = max(wanted[age.id], HOST_SETPOINT_AGE_CYCLES)
         for pid, want in wanted.items():
@@ -120,11 +129,12 @@ class TaskRunner:
 
     def _setpoint(self, t: float) -> None:
         task = self.scenario.task
-        self.client.send("TASK_SETPOINT", {"force_axes": 2, "f_d": task.normal_force_at(t),
-                                           "v_d": self.sign * task.tangential_speed_at(t)})
+        self.client.send("TASK_SETPOINT", {"force_axes": 2, "f_d": task.force_desired_at(t),
+                                           "v_d": self.sign * task.velocity_desired_at(t)})
 
     def _on_frame(self, msg: can.Message, rx: object) -> None:
-        self._messages.append(msg)
+        if not self._ended.is_set():   # the task's frames: up to TORQUE_CMD(k0 + its cycles)
+            self._messages.append(msg)
         if not isinstance(rx, Received) or rx.name != "TORQUE_CMD":
             return
         self._cycles_seen += 1
@@ -132,6 +142,9 @@ class TaskRunner:
         state = int(rx.signals["drive_state"])
         if state == 2 and self._k0 is None:
             self._k0 = cycle
+        if self._k0 is not None and (cycle - self._k0) % SYNC_MODULUS >= self._cycles_total:
+            self._t = self._cycles_total * self.tj
+            self._ended.set()          # DISARM now, not at the next look of the main loop
         half = self.ratio // 2
         if cycle % self.ratio != half:
             return
@@ -166,49 +179,81 @@ class TaskRunner:
 
     def run(self, progress: Callable[[float, Received | None], None] | None = None,
             stop: threading.Event | None = None) -> TaskRun:
+        """Run the task; Ctrl-C (KeyboardInterrupt) in the calling thread ends it like a stop,
+        with TaskRun.interrupted set: the drive is disarmed and the loosened limit put back."""
         out = TaskRun(duration_s=self.scenario.task.duration)
         wall0 = time.monotonic()
         self.client.add_listener(self._on_frame)
         try:
-            self._setpoint(0.0)
-            time.sleep(0.05)
-            self.client.command("ARM")
-            self._await_state("ARMED", ARM_CYCLES)
-            self.client.command("START")
-            self._await_state("RUNNING", START_CYCLES)
-            self.ran = True
-            self.started.set()
-            while self._t < self.scenario.task.duration:
-                if stop is not None and stop.is_set():
-                    out.stop_reason = "stopped by the operator"
-                    break
-                state = self.client.state()
-                if state != "RUNNING":
-                    out.stop_reason = f"the drive left RUNNING for {state} at t = {self._t:.3f} s"
-                    break
-                if progress is not None:
-                    progress(self._t / self.scenario.task.duration, None)
-                time.sleep(0.05)
-            else:
-                out.completed = True
-                out.stop_reason = "completed"
+            self._start_and_follow(out, progress, stop)
+        except KeyboardInterrupt:
+            out.interrupted = True
+            out.stop_reason = f"interrupted (Ctrl-C) at t = {self._t:.3f} s"
         finally:
             self.started.set()
             self.client.remove_listener(self._on_frame)   # first: nothing may keep it attached
-            try:
-                self.client.command("DISARM")
-            except DriveError as e:   # the run's own outcome stays the error; this is added
-                out.stop_reason = (f"{out.stop_reason or 'stopped'}; DISARM not confirmed: {e} "
-                                   "(use `disarm`, or the emergency stop)")
+            self._wind_up(out)
+        out.messages = list(self._messages)
+        out.wall_s = time.monotonic() - wall0
+        return out
+
+    def _start_and_follow(self, out: TaskRun,
+                          progress: Callable[[float, Received | None], None] | None,
+                          stop: threading.Event | None) -> None:
+        self._setpoint(0.0)
+        time.sleep(0.05)
+        self.client.command("ARM")
+        self._await_state("ARMED", ARM_CYCLES)
+        self.client.command("START")
+        self._await_state("RUNNING", START_CYCLES)
+        self.ran = True
+        self.started.set()
+        while not self._ended.is_set():
+            if stop is not None and stop.is_set():
+                out.stop_reason = "stopped by the operator"
+                return
+            state = self.client.state()
+            if state != "RUNNING":
+                out.stop_reason = f"the drive left RUNNING for {state} at t = {self._t:.3f} s"
+                return
+            if progress is not None:
+                progress(self._t / self.scenario.task.duration, None)
+            self._ended.wait(0.05)
+        out.completed = True
+        out.stop_reason = "completed"
+
+    def _wind_up(self, out: TaskRun) -> None:
+        """DISARM, wait for the drive to leave RUNNING, put back what the run loosened. Runs
+        to its end: a Ctrl-C typed meanwhile is noted, not obeyed (a half-done clean-up would
+        leave the drive with the run's limits)."""
+        steps = [self._disarm, self._await_disarmed] + [
+            (lambda o, spec=spec, value=value: self._put_back(o, spec, value))
+            for spec, value in self.restore]
+        for step in steps:
+            while True:
+                try:
+                    step(out)
+                    break
+                except KeyboardInterrupt:
+                    out.interrupted = True     # again: the step is done all the same
+
+    def _disarm(self, out: TaskRun) -> None:
+        try:
+            self.client.command("DISARM")
+        except DriveError as e:   # the run's own outcome stays the error; this is added
+            out.stop_reason = (f"{out.stop_reason or 'stopped'}; DISARM not confirmed: {e} "
+                               "(use `disarm`, or the emergency stop)")
+
+    def _await_disarmed(self, out: TaskRun) -> None:
         try:
             self.client.wait_state(("IDLE", "FAULT", "ESTOP"), 2.0)
         except DriveError:
             pass
-        for spec, value in self.restore:     # a supervision limit loosened for the run only
-            try:
-                self.client.write(spec, value)
-            except DriveError as e:
-                out.stop_reason += f"; {spec.name} not restored to {format_value(spec, value)}: {e}"
-        out.messages = list(self._messages)
-        out.wall_s = time.monotonic() - wall0
-        return out
+
+    def _put_back(self, out: TaskRun, spec: ParamSpec, value: float) -> None:
+        try:                     # a supervision limit loosened for the run only
+            self.client.write(spec, value)
+            if (spec, value) not in self.restored:
+                self.restored.append((spec, value))
+        except DriveError as e:
+            out.stop_reason += f"; {spec.name} not restored to {format_value(spec, value)}: {e}"

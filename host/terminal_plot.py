@@ -12,21 +12,31 @@ spread evenly over the dot columns (the first at the left edge, the last at the 
 consecutive samples are joined by a line, so a max or a min is never lost. The y range is the
 min/max of all the series and the reference unless given; values outside a given range are
 clipped to the edge, NaN and inf are gaps. The reference (a number or a series) is drawn as
-``REFERENCE_CHAR`` in the cells that hold no data dot.
+``REFERENCE_CHAR`` in the cells that hold no data dot. Given ``ticks`` (values in the range),
+the y labels are those values, on the rows they fall on, instead of max / middle / min.
+
+``strip_chart`` is what a live view draws: a legend with the unit, the plot on a y range of
+round steps that is never narrower than the signal's ``min_span`` (sensor noise of a few mN
+must not fill the screen as if it were a step), and a time axis in seconds, 0 = now, over a
+fixed window of ``capacity`` samples (the newest at the right edge, whatever has come so far).
 """
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["plot", "sparkline", "REFERENCE_CHAR", "SPARK_CHARS"]
+__all__ = ["plot", "sparkline", "strip_chart", "Trace", "y_axis", "tick_text", "REFERENCE_CHAR",
+           "SPARK_CHARS", "DATA_MARK"]
 
 BRAILLE_BASE = 0x2800
 # dot bit of braille cell position (column 0..1, row 0..3)
 _BRAILLE_BITS = ((0x01, 0x02, 0x04, 0x40), (0x08, 0x10, 0x20, 0x80))
 REFERENCE_CHAR = "\u2508"   # light quadruple dash
 SPARK_CHARS = "\u2581\u2582\u2583\u2584\u2585\u2586\u2587\u2588"
+DATA_MARK = "\u2824\u2824"      # two braille cells of a level line: the legend's sample of data
+NICE_STEPS = (1.0, 2.0, 2.5, 5.0)   # axis steps: these times a power of ten
 Mode = Literal["braille", "block"]
 
 
@@ -51,8 +61,10 @@ def _points(values: Sequence[float], n_cols: int) -> list[tuple[int, float | Non
 
 def plot(series: Sequence[Sequence[float]], width: int, height: int, *,
          reference: float | Sequence[float] | None = None, y_min: float | None = None,
-         y_max: float | None = None, mode: Mode = "braille") -> list[str]:
-    """Render the series into `height` lines of exactly `width` characters (see module doc)."""
+         y_max: float | None = None, mode: Mode = "braille",
+         ticks: Sequence[float] | None = None, label_width: int = 0) -> list[str]:
+    """Render the series into `height` lines of exactly `width` characters (see module doc);
+    label_width: the least width of the y labels (charts stacked one above another line up)."""
     if height < 2:
         raise ValueError(f"height = {height}: a plot needs at least 2 rows (max and min label)")
     if mode not in ("braille", "block"):
@@ -74,10 +86,16 @@ def plot(series: Sequence[Sequence[float]], width: int, height: int, *,
         pad = abs(hi) * 0.5 if hi else 1.0
         lo, hi = lo - pad, hi + pad
 
-    labels = {0: _label(hi), height - 1: _label(lo)}
-    if height >= 3:
-        labels[(height - 1) // 2] = _label(hi - (hi - lo) * ((height - 1) // 2) / (height - 1))
-    lw = max(len(s) for s in labels.values())
+    if ticks:
+        step = min((abs(b - a) for a, b in zip(ticks, ticks[1:]) if b != a), default=hi - lo)
+        labels = {round((hi - v) / (hi - lo) * (height - 1)): tick_text(v, step)
+                  for v in ticks if lo <= v <= hi}
+    else:
+        labels = {0: _label(hi), height - 1: _label(lo)}
+        if height >= 3:
+            labels[(height - 1) // 2] = _label(hi - (hi - lo) * ((height - 1) // 2)
+                                               / (height - 1))
+    lw = max([label_width] + [len(s) for s in labels.values()])
     cols = width - lw - 2
     if cols < 1:
         raise ValueError(f"width = {width} leaves no room for the plot beside {lw}-character "
@@ -163,3 +181,111 @@ def sparkline(values: Sequence[float], width: int, *, y_min: float | None = None
             level = round((min(max(v, lo), hi) - lo) / (hi - lo) * top)
             out.append(SPARK_CHARS[level])
     return "".join(out).rjust(width)
+
+
+# ----------------------------------------------------------------------------- strip charts
+def _decimals(step: float) -> int:
+    """Decimals that write every multiple of `step` exactly (0.25 -> 2, 5 -> 0)."""
+    for d in range(7):
+        scaled = step * 10 ** d
+        if abs(scaled - round(scaled)) < 1e-6 * max(1.0, scaled):
+            return d
+    return 6
+
+
+def tick_text(value: float, step: float) -> str:
+    """An axis label: `value` with the decimals its step needs, never "-0"."""
+    if abs(value) < abs(step) * 1e-6:
+        value = 0.0
+    return f"{value:.{_decimals(abs(step))}f}"
+
+
+def y_axis(lo: float | None, hi: float | None, min_span: float, intervals: int
+           ) -> tuple[float, float, float]:
+    """(bottom, top, step) of a y axis of `intervals` round steps (1, 2, 2.5 or 5 x 10^n) that
+    holds lo .. hi and spans at least `min_span`, centred on the data when they span less.
+    lo = hi = None (no data yet) centres it on 0."""
+    if not (min_span > 0 and math.isfinite(min_span)) or intervals < 1:
+        raise ValueError(f"min_span = {min_span}, intervals = {intervals}: need > 0 and >= 1")
+    if lo is None or hi is None:
+        lo = hi = 0.0
+    if hi < lo:
+        raise ValueError(f"hi = {hi} is below lo = {lo}")
+    if hi - lo < min_span:
+        mid = (lo + hi) / 2
+        lo, hi = mid - min_span / 2, mid + min_span / 2
+    exponent = math.floor(math.log10((hi - lo) / intervals))
+    while True:
+        for m in NICE_STEPS:
+            step = m * 10.0 ** exponent
+            bottom = math.floor(lo / step + 1e-9) * step
+            if bottom + intervals * step >= hi - 1e-9 * step:
+                return bottom, bottom + intervals * step, step
+        exponent += 1
+
+
+@dataclass(frozen=True)
+class Trace:
+    """One line of a strip chart: its name (the signal's, for the legend) and samples."""
+
+    name: str
+    values: Sequence[float]
+
+
+def _window(values: Sequence[float], capacity: int) -> list[float]:
+    """The last `capacity` samples, NaN-padded on the left: the newest is always at the
+    right edge and one column is always the same time ago."""
+    vals = list(values)[-capacity:]
+    return [math.nan] * (capacity - len(vals)) + vals
+
+
+def _time_axis(width: int, label_width: int, capacity: int, period_s: float,
+               mode: Mode) -> list[str]:
+    """Two lines under a plot of `capacity` samples `period_s` apart, the newest at the right
+    edge: tick marks, and their times in seconds (negative: ago; `now` at the right edge)."""
+    cols = width - label_width - 2
+    sub_x = 2 if mode == "braille" else 1
+    span = (capacity - 1) * period_s
+    if span <= 0:
+        return []
+    step = y_axis(-span, 0.0, span, 4)[2]
+    ticks = [-k * step for k in range(int(span / step + 1e-9) + 1)]
+    axis = ["\u2500"] * cols
+    text = [" "] * (width + 8)
+    for t in ticks:
+        col = round((t + span) / span * (cols * sub_x - 1)) // sub_x
+        axis[col] = "\u252c"
+        label = "now" if t == 0 else f"{tick_text(t, step)} s"
+        at = label_width + 2 + col
+        start = min(max(0, at - len(label) // 2), width - len(label)) if t else width - len(label)
+        if all(c == " " for c in text[max(0, start - 1):start + len(label) + 1]):
+            text[start:start + len(label)] = label
+    return [" " * (label_width + 1) + "\u2514" + "".join(axis), "".join(text[:width])]
+
+
+def strip_chart(traces: Sequence[Trace], *, unit: str, min_span: float, period_s: float,
+                capacity: int, width: int, height: int, reference: Trace | None = None,
+                intervals: int = 4, time_axis: bool = True, mode: Mode = "braille",
+                label_width: int = 0) -> list[str]:
+    """A live chart as lines of at most `width` characters: a legend line (the unit, each
+    trace's name, the reference's dotted), `height` plot lines with round y labels (a
+    y_axis of `intervals` steps: make (height - 1) a multiple of it so each label sits on
+    its row) and, with time_axis, two lines of seconds before now (module doc)."""
+    if capacity < 2 or not period_s > 0:
+        raise ValueError(f"capacity = {capacity}, period_s = {period_s}: need >= 2 and > 0")
+    windows = [_window(t.values, capacity) for t in traces]
+    ref = _window(reference.values, capacity) if reference is not None else None
+    data = [v for w in windows + ([ref] if ref else []) for v in w if _finite(v)]
+    lo, hi, step = y_axis(min(data) if data else None, max(data) if data else None, min_span,
+                          intervals)
+    ticks = [lo + i * step for i in range(intervals + 1)]
+    lines = plot(windows, width, height, reference=ref, y_min=lo, y_max=hi, mode=mode,
+                 ticks=ticks, label_width=label_width)
+    legend = [f"[{unit}]" if unit else "[-]"] + [f"{DATA_MARK} {t.name}" for t in traces]
+    if reference is not None:
+        sent = ref is not None and any(_finite(v) for v in ref)
+        legend.append(f"{REFERENCE_CHAR * 2} {reference.name}" + ("" if sent else ": none yet"))
+    out = ["   ".join(legend)[:width]] + lines
+    if time_axis:
+        out += _time_axis(width, lines[0].index("\u2524") - 1, capacity, period_s, mode)
+    return out

@@ -8,10 +8,16 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from protocol.parameter_table import load_trace_signals
 
 from .parameters import parse_number
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .drive_client import TraceCapture
 
 # Numbers are read as `set` reads them (host.parameters.parse_number): ASCII digits, an optional
 # sign, point and exponent. int() and float() also take "8_0", full-width or other Unicode
@@ -125,31 +131,63 @@ def output_kind(path: Path) -> str:
     return suffix
 
 
-def write_capture(cap: object, path: Path) -> None:
-    """cap: host.drive_client.TraceCapture. Signals of one unit share a panel (F and F_d)."""
+def trigger_text(trigger: Trigger | None, unit: str = "") -> str:
+    """The trigger in words, for a title: `step of 5 N on force_desired, 20 % before it`."""
+    if trigger is None:
+        return "trigger not known to this console (armed elsewhere)"
+    u = f" {unit}" if unit else ""
+    what = {"IMMEDIATE": "immediate (no trigger)", "FAULT": "on a fault",
+            "RISING": f"{trigger.source} rising through {trigger.level:g}{u}",
+            "FALLING": f"{trigger.source} falling through {trigger.level:g}{u}",
+            "STEP": f"a step of {trigger.level:g}{u} on {trigger.source}"}[trigger.mode]
+    return what + (f", {trigger.pretrigger_pct} % before it" if trigger.pretrigger_pct else "")
+
+
+def capture_figure(cap: TraceCapture, trigger: Trigger | None = None) -> Figure:
+    """The capture as a matplotlib Figure: one panel per unit (signals of one unit share a
+    panel, as F and F_d), each labelled with its signals' unit; the trigger instant marked
+    on every panel, a level trigger's level on its signal's panel; a title that says what
+    was captured and on what trigger."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    units = list(dict.fromkeys(cap.units))          # panel order: first appearance
+    fig = Figure(figsize=(9, 1.0 + 2.4 * len(units)), dpi=90)
+    axes = fig.subplots(len(units), 1, sharex=True, squeeze=False)[:, 0]
+    source_unit = next((u for n, u in zip(cap.signals, cap.units)
+                        if trigger is not None and n == trigger.source), "")
+    for ax, unit in zip(axes, units):
+        names = [n for n, u in zip(cap.signals, cap.units) if u == unit]
+        for name, u, col in zip(cap.signals, cap.units, cap.values.T):
+            if u == unit:
+                ax.plot(cap.t * 1e3, col, lw=0.9, label=name)
+        ax.axvline(0.0, color="r", lw=0.8, ls="--", label="trigger (t = 0)")
+        if trigger is not None and trigger.mode in ("RISING", "FALLING") \
+                and trigger.source in names:
+            ax.axhline(trigger.level, color="r", lw=0.6, ls=":",
+                       label=f"trigger level {trigger.level:g} {unit}".rstrip())
+        ax.set_ylabel(f"{', '.join(names)} [{unit or '-'}]", fontsize=9)
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time from the trigger [ms]")
+    period_ms = cap.decimation * cap.joint_period * 1e3
+    fig.suptitle(f"trace of {', '.join(cap.signals)}: {cap.values.shape[0]} samples every "
+                 f"{period_ms:g} ms\ntrigger: {trigger_text(trigger, source_unit)}",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def write_capture(cap: TraceCapture, path: Path, trigger: Trigger | None = None) -> None:
+    """The capture written as CSV (a header of `t [s]` and each
+    signal's `name [unit]`) or as the image of capture_figure; trigger: what was armed."""
     import numpy as np
     kind = output_kind(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if kind == "csv":
-        header = "t_s," + ",".join(cap.signals)
-        np.savetxt(path, np.column_stack([cap.t, cap.values]), delimiter=",", header=header,
-                   comments="")
+        cells = ["t [s]"] + [f"{n} [{u}]" if u else n for n, u in zip(cap.signals, cap.units)]
+        np.savetxt(path, np.column_stack([cap.t, cap.values]), delimiter=",",
+                   header=",".join(cells), comments="")
         return
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    units = list(dict.fromkeys(cap.units))          # panel order: first appearance
-    fig, axes = plt.subplots(len(units), 1, sharex=True, squeeze=False,
-                             figsize=(9, 2.6 * len(units)))
-    for ax, unit in zip(axes[:, 0], units):
-        for name, u, col in zip(cap.signals, cap.units, cap.values.T):
-            if u == unit:
-                ax.plot(cap.t * 1e3, col, lw=0.9, label=name)
-        ax.axvline(0.0, color="r", lw=0.6, ls=":")
-        ax.set_ylabel(f"[{unit}]" if unit else "")
-        ax.legend(loc="best", fontsize=8)
-        ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time from trigger [ms]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    fig = capture_figure(cap, trigger)
+    fig.savefig(path, format=kind)

@@ -145,10 +145,22 @@ def load_parameters(path: Path = PARAMETERS_PATH) -> tuple[ParamSpec, ...]:
 
 @lru_cache(maxsize=None)
 def load_trace_signals(path: Path = TRACE_PATH) -> tuple[TraceSignal, ...]:
+    """The drive's trace signals in index order; each name is one of protocol/signals.toml,
+    which gives its unit (a unit in trace.toml itself would be a second definition)."""
+    from protocol.signals import UnknownSignal, signal
     with open(path, "rb") as f:
         entries = tomllib.load(f).get("signal", [])
-    signals = tuple(TraceSignal(i, str(e["name"]), str(e.get("unit", "")),
-                                str(e.get("description", ""))) for i, e in enumerate(entries))
+    out = []
+    for i, e in enumerate(entries):
+        if "unit" in e:
+            raise TableError(f"{path.name} entry {i + 1} ({e.get('name')}): no unit here; "
+                             "protocol/signals.toml gives every signal's unit")
+        try:
+            unit = signal(str(e["name"])).unit
+        except UnknownSignal as exc:
+            raise TableError(f"{path.name} entry {i + 1}: {exc}; add it there first") from None
+        out.append(TraceSignal(i, str(e["name"]), unit, str(e.get("description", ""))))
+    signals = tuple(out)
     if len(signals) > MAX_TRACE_SIGNALS:
         raise TableError(f"{path.name}: {len(signals)} signals, the drive takes {MAX_TRACE_SIGNALS}")
     _no_duplicates(path, "signal", list(signals), ("name",))

@@ -23,14 +23,14 @@ void hdc_drive_signals(const hdc_drive *drive, const hdc_command *cmd,
         out[HDC_TRACE_SIG_QD_DES2] = (float)c->qd_desired[1];
         out[HDC_TRACE_SIG_QDD_DES1] = (float)c->qdd_desired[0];
         out[HDC_TRACE_SIG_QDD_DES2] = (float)c->qdd_desired[1];
-        out[HDC_TRACE_SIG_FORCE_T] = (float)c->f_task[TANGENT];
-        out[HDC_TRACE_SIG_FORCE_N] = (float)c->f_task[NORMAL];
-        out[HDC_TRACE_SIG_V_T] = (float)c->v_task[TANGENT];
-        out[HDC_TRACE_SIG_V_N] = (float)c->v_task[NORMAL];
-        out[HDC_TRACE_SIG_FORCE_ERROR_N] = (float)c->force_error[NORMAL];
-        out[HDC_TRACE_SIG_VELOCITY_ERROR_T] = (float)c->velocity_error[TANGENT];
-        out[HDC_TRACE_SIG_A_TASK_T] = (float)c->a_task[TANGENT];
-        out[HDC_TRACE_SIG_A_TASK_N] = (float)c->a_task[NORMAL];
+        out[HDC_TRACE_SIG_FORCE_TANGENTIAL] = (float)c->f_task[TANGENT];
+        out[HDC_TRACE_SIG_FORCE_NORMAL] = (float)c->f_task[NORMAL];
+        out[HDC_TRACE_SIG_VELOCITY_TANGENTIAL] = (float)c->v_task[TANGENT];
+        out[HDC_TRACE_SIG_VELOCITY_NORMAL] = (float)c->v_task[NORMAL];
+        out[HDC_TRACE_SIG_FORCE_ERROR_NORMAL] = (float)c->force_error[NORMAL];
+        out[HDC_TRACE_SIG_VELOCITY_ERROR_TANGENTIAL] = (float)c->velocity_error[TANGENT];
+        out[HDC_TRACE_SIG_TASK_ACCEL_TANGENTIAL] = (float)c->a_task[TANGENT];
+        out[HDC_TRACE_SIG_TASK_ACCEL_NORMAL] = (float)c->a_task[NORMAL];
     }
     out[HDC_TRACE_SIG_TAU1] = (float)cmd->tau[0];
     out[HDC_TRACE_SIG_TAU2] = (float)cmd->tau[1];

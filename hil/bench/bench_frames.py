@@ -28,8 +28,8 @@ class PlantFrames:
         out = []
         if task_frames:
             out.append(self._force(float(m.force[0]), float(m.force[1])))
-            out.append(self._setpoint(2, task.normal_force_at(t_task),
-                                      sign * task.tangential_speed_at(t_task)))
+            out.append(self._setpoint(2, task.force_desired_at(t_task),
+                                      sign * task.velocity_desired_at(t_task)))
         q, qd = m.q, m.qdot
         out.append(self._joints[0](float(q[0]), float(qd[0])))
         out.append(self._joints[1](float(q[1]), float(qd[1])))

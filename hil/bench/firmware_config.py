@@ -27,7 +27,7 @@ class BenchConfigError(ValueError):
 
 
 # what the bench and the drive must share: a run variant cannot set them for the drive alone
-_BENCH_SHARED = ("Ts", "joint_ratio", "task_delay")
+_BENCH_SHARED = ("ts", "joint_ratio", "task_delay")
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVari
     cfg = ffi.new("hdc_config *")
     lib.hdc_config_paper_defaults(cfg)
 
-    cfg.ts = c.Ts
+    cfg.ts = c.ts
     if not 0 < c.joint_ratio <= 0xFFFF:   # hdc_config.joint_ratio is 16 bits: cffi would raise
         raise BenchConfigError(joint_ratio_refusal(c.joint_ratio) or
                                f"joint_ratio = {c.joint_ratio} does not fit the firmware")
@@ -120,18 +120,18 @@ def firmware_config(fw: drivecore.Firmware, scenario: Scenario, variant: RunVari
                                "model_error" else lib.HDC_FORCE_INTEGRAL_ERROR)
     cfg.force_integral_weight = c.force_integral_weight
     cfg.boundary_layer_margin = c.boundary_layer_margin
-    cfg.continuous_force.m_d = c.continuous_m_d
-    cfg.continuous_force.d_d = c.continuous_d_d
-    cfg.continuous_velocity.k_p = c.continuous_velocity_gain
+    cfg.continuous_force.m_d = c.cont_force_m_d
+    cfg.continuous_force.d_d = c.cont_force_d_d
+    cfg.continuous_velocity.k_p = c.cont_velocity_k_p
     if not c.force_integral:
         cfg.force_integral_weight = 0.0
         cfg.continuous_force.k_i = 0.0
     cfg.nominal = lib.HDC_NOMINAL_PAPER if c.nominal_model == "paper" else lib.HDC_NOMINAL_FULL
     for i in range(2):
         cfg.sliding.rho[i] = c.rho[i]
-        cfg.sliding.tau_max[i] = c.torque_saturation
-    if c.b0_diagonal is not None:
-        cfg.sliding.b0[0], cfg.sliding.b0[1] = c.b0_diagonal
+        cfg.sliding.tau_max[i] = c.tau_max[i]
+    if c.b0 is not None:
+        cfg.sliding.b0[0], cfg.sliding.b0[1] = c.b0
     else:
         q0 = start_configuration(scenario)
         st = lib.hdc_config_b0_from_model(cfg, [float(q0[0]), float(q0[1])] + [0.0] * 4)

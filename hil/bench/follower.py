@@ -68,9 +68,9 @@ def main(argv: list[str] | None = None) -> int:
         scenario = dataclasses.replace(scenario, task=dataclasses.replace(
             scenario.task, duration=args.duration))
     if args.rest_after is not None:
-        steps = tuple(st for st in scenario.task.tangential_speed_steps if st[0] < args.rest_after)
+        steps = tuple(st for st in scenario.task.velocity_desired_steps if st[0] < args.rest_after)
         scenario = dataclasses.replace(scenario, task=dataclasses.replace(
-            scenario.task, tangential_speed_steps=(*steps, (args.rest_after, 0.0))))
+            scenario.task, velocity_desired_steps=(*steps, (args.rest_after, 0.0))))
     if args.joint_ratio is not None:
         scenario = dataclasses.replace(scenario, controller=dataclasses.replace(
             scenario.controller, joint_ratio=args.joint_ratio))

@@ -79,7 +79,7 @@ class RunRecord:
     tip: np.ndarray
     joint_period: float
     task_period: float
-    torque_limit: float
+    torque_limit: float            # N m: the lower of [controller] tau_max1, tau_max2
     frames: list[LoggedFrame] = field(default_factory=list)
     bench_e2e_errors: int = 0
     drive_e2e_errors: int = 0
@@ -298,8 +298,8 @@ class Bench:
                 open_seen = open_now
             else:                   # a held plant keeps its contact state over the period
                 open_s = 0.0 if values[-1] else self.tj
-            rec.sample(t, values, m, (tau1, tau2), applied, state, task.normal_force_at(t),
-                       task.tangential_speed_at(t), self.sign, open_s)
+            rec.sample(t, values, m, (tau1, tau2), applied, state, task.force_desired_at(t),
+                       task.velocity_desired_at(t), self.sign, open_s)
             done = i + 1
             cost[i] = clock() - c0
             if drive_lost:
@@ -316,8 +316,8 @@ class Bench:
                 stop_reason = ("plant left the protocol's range at the end of the task "
                                f"(diverged?): {e}")
         return RunRecord(
-            **rec.arrays(done), joint_period=self.tj, task_period=self.scenario.controller.Ts,
-            torque_limit=self.scenario.controller.torque_saturation, frames=self.frames,
+            **rec.arrays(done), joint_period=self.tj, task_period=self.scenario.controller.ts,
+            torque_limit=min(self.scenario.controller.tau_max), frames=self.frames,
             bench_e2e_errors=self.bench_e2e_errors, drive_e2e_errors=self.drive_e2e_errors,
             lost_replies=self.lost_replies, stop_reason=stop_reason,
             wall_time_s=time.perf_counter() - wall0, cycle_cost_ns=cost[:done])

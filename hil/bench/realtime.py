@@ -135,8 +135,8 @@ class RealtimeBench:
                 column.fill(0)
         task = scenario.task
         for i in range(n):   # the set-points are known in advance: no work in the loop
-            self._rec["force_desired"][i] = task.normal_force_at(i * self.tj)
-            self._rec["velocity_desired"][i] = task.tangential_speed_at(i * self.tj)
+            self._rec["force_desired"][i] = task.force_desired_at(i * self.tj)
+            self._rec["velocity_desired"][i] = task.velocity_desired_at(i * self.tj)
         capacity = n + 100_000   # pre-roll and lingering included
         self.answer_latency = LatencyRecord(capacity)
         self.wake_latency = LatencyRecord(capacity)
@@ -365,8 +365,8 @@ class RealtimeBench:
             pass
         n = rows
         arrays = {key: v[:n] for key, v in rec.items()}
-        record = RunRecord(**arrays, joint_period=tj, task_period=self.scenario.controller.Ts,
-                           torque_limit=self.scenario.controller.torque_saturation,
+        record = RunRecord(**arrays, joint_period=tj, task_period=self.scenario.controller.ts,
+                           torque_limit=min(self.scenario.controller.tau_max),
                            bench_e2e_errors=self.bench_e2e_errors,
                            drive_e2e_errors=self.drive_e2e_errors,
                            stop_reason=stop_reason if stop_reason != "completed" or n >= n_task

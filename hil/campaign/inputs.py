@@ -10,7 +10,8 @@
         scenario's start point
     imperfections.force_noise_std / force_bias_normal / force_bias_tangential /
         velocity_quantum / encoder_counts_per_rev                  sensor imperfections
-    controller.<key>   a [controller] key of the scenario (rho sets both joints; rho_1, rho_2)
+    controller.<key>   a [controller] key of the scenario (rho1, rho2, tau_max1, ...: the drive
+                       parameters' names); controller.rho and controller.tau_max set both joints
     param.<name>       a writable parameter of protocol/parameters.toml, written into the
                        drive's configuration with the drive's own checks (hdc_params_write)
     wire.<fault>.<FRAME>   the rate of one fault kind of hil.bench.wire_faults (drop, late,
@@ -46,9 +47,15 @@ FRICTION_KEYS = ("coefficient", "v_eps")
 SURFACE_KEYS = ("radius", "centre_offset_x", "centre_offset_y")
 IMPERFECTION_KEYS = ("force_noise_std", "force_bias_normal", "force_bias_tangential",
                      "velocity_quantum", "encoder_counts_per_rev")
-CONTROLLER_KEYS = ("task_delay", "rho", "rho_1", "rho_2", "torque_saturation", "k_star",
-                   "boundary_layer_margin", "force_integral_weight", "continuous_m_d",
-                   "continuous_d_d", "continuous_velocity_gain", "joint_ratio")
+CONTROLLER_KEYS = ("task_delay", "rho", "rho1", "rho2", "tau_max", "tau_max1", "tau_max2",
+                   "k_star", "boundary_layer_margin", "force_integral_weight", "cont_force_m_d",
+                   "cont_force_d_d", "cont_velocity_k_p", "joint_ratio")
+# The inputs that set a key of both joints at once: controller.rho is rho1 and rho2.
+BOTH_JOINTS = ("rho", "tau_max")
+# Earlier names of controller inputs (the scenario's earlier keys) and their names now.
+RENAMED_CONTROLLER_KEYS = {"rho_1": "rho1", "rho_2": "rho2", "torque_saturation": "tau_max",
+                           "continuous_m_d": "cont_force_m_d", "continuous_d_d": "cont_force_d_d",
+                           "continuous_velocity_gain": "cont_velocity_k_p"}
 FAMILIES = {"arm": ARM_KEYS, "sensor": SENSOR_KEYS, "friction": FRICTION_KEYS,
             "surface": SURFACE_KEYS, "imperfections": IMPERFECTION_KEYS,
             "controller": CONTROLLER_KEYS}
@@ -73,6 +80,9 @@ def check_input_name(name: str) -> None:
     """ValueError naming what is allowed when `name` is not an input this builder knows."""
     family, _, key = name.partition(".")
     if family in FAMILIES:
+        if family == "controller" and key in RENAMED_CONTROLLER_KEYS:
+            raise ValueError(f"{name!r} is now controller.{RENAMED_CONTROLLER_KEYS[key]} (the "
+                             "drive parameter's name, as the scenario's [controller] key)")
         if key not in FAMILIES[family]:
             raise ValueError(f"{name!r}: {family}.<key> takes {', '.join(FAMILIES[family])}")
         return
@@ -150,8 +160,7 @@ def nominal_values(path: Path, names: list[str], config_value: Any = None) -> di
                 key, float(getattr(imp, key, 0.0)))
         elif family == "controller":
             c = base.controller
-            out[name] = float(c.rho[int(key[-1]) - 1] if key.startswith("rho_") else
-                              c.rho[0] if key == "rho" else getattr(c, key))
+            out[name] = float(getattr(c, key)[0] if key in BOTH_JOINTS else getattr(c, key))
         elif family == "param":
             out[name] = float(config_value(key)) if config_value else writable_parameters()[key].default
         else:
@@ -193,12 +202,9 @@ def build_run(path: Path, values: dict[str, float], seed: int) -> RunInputs:
                 _set(doc, "imperfections", key,
                      int(round(value)) if key == "encoder_counts_per_rev" else value)
         elif family == "controller":
-            rho = list(doc.get("controller", {}).get("rho", list(base.controller.rho)))
-            if key == "rho":
-                _set(doc, "controller", "rho", [value, value])
-            elif key.startswith("rho_"):
-                rho[int(key[-1]) - 1] = value
-                _set(doc, "controller", "rho", rho)
+            if key in BOTH_JOINTS:
+                _set(doc, "controller", f"{key}1", value)
+                _set(doc, "controller", f"{key}2", value)
             else:
                 _set(doc, "controller", key, int(round(value)) if key == "joint_ratio" else value)
         elif family == "param":

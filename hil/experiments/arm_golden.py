@@ -196,8 +196,8 @@ def record(fw: drivecore.Firmware, scenario: Scenario | None = None,
         m = plant.measure()
         if k % ratio == 0:
             t_task = k * tj
-            f_d = sc.task.normal_force_at(t_task)
-            v_d = sign * sc.task.tangential_speed_at(t_task)
+            f_d = sc.task.force_desired_at(t_task)
+            v_d = sign * sc.task.velocity_desired_at(t_task)
             spf = [f_d if i == normal else 0.0 for i in range(2)]
             spv = [0.0 if i == normal else v_d for i in range(2)]
             held = [float(m.force[0]), float(m.force[1]), *spf, *spv]

@@ -23,6 +23,7 @@ from hil.bench.in_process_drive import InProcessDrive
 from hil.bench.sync_bus import SynchronousBus
 from hil.experiments.figures import force_figure, torque_figure, velocity_figure
 from hil.experiments.metrics import run_metrics
+from hil.experiments.progress import progress_bar
 from hil.experiments.records import save_bus_log, save_signals
 from hil.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
@@ -64,14 +65,6 @@ def run_on_virtual_bus(scenario: Scenario, variant: RunVariant = VARIANTS[0]) ->
             can.Bus(interface="virtual", channel=channel, receive_own_messages=False) as fw_bus, \
             InProcessDrive(fw_bus, cfg, fw):
         return Bench(scenario, bench_bus).run()
-
-
-def _progress(label: str) -> Callable[[float], None]:
-    def show(fraction: float) -> None:
-        bar = "#" * int(fraction * 30)
-        end = "\n" if fraction >= 1.0 else ""
-        print(f"\r  {label:<13} [{bar:<30}] {fraction * 100:5.1f} %", end=end, flush=True)
-    return show
 
 
 def write_outputs(out: Path, records: dict[str, RunRecord]) -> dict[str, dict]:
@@ -152,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"Running {scenario.title or args.scenario} (loopback: firmware in-process, CAN frames "
           "on a python-can virtual bus)")
     try:
-        records = {v.name: run_loopback(scenario, v, progress=_progress(v.name))
+        records = {v.name: run_loopback(scenario, v, progress=progress_bar(v.name, sys.stdout))
                    for v in DEMO_VARIANTS}
     except (FirmwareError, BenchConfigError) as e:
         print(f"\n{ap.prog}: --scenario {args.scenario}: {e}", file=sys.stderr)

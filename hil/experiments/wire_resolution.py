@@ -42,8 +42,8 @@ def run_direct(scenario: Scenario, variant: RunVariant, precision: str = "f32") 
         m = plant.measure()
         for j in range(2):
             meas.q[j], meas.qd[j], meas.force[j] = m.q[j], m.qdot[j], m.force[j]
-        sp.force[1] = task.normal_force_at(t)
-        sp.velocity[0] = sign * task.tangential_speed_at(t)
+        sp.force[1] = task.force_desired_at(t)
+        sp.velocity[0] = sign * task.velocity_desired_at(t)
         if i == 0 and lib.hdc_controller_init(ctl, cfg, meas) != lib.HDC_OK:
             raise RuntimeError("the core refused the configuration")
         lib.hdc_controller_step(ctl, meas, sp, cmd)
@@ -52,15 +52,15 @@ def run_direct(scenario: Scenario, variant: RunVariant, precision: str = "f32") 
         for k, v in (("t", t), ("q", out.q), ("qdot", out.qdot), ("tau_cmd", tau),
                      ("force_normal", m.normal_force), ("force_desired", sp.force[1]),
                      ("velocity_tangential", sign * float(out.tangent @ out.tip_velocity)),
-                     ("velocity_desired", task.tangential_speed_at(t)),
+                     ("velocity_desired", task.velocity_desired_at(t)),
                      ("contact_force", out.contact_force), ("in_contact", out.in_contact),
                      ("tip", out.tip_position)):
             cols[k].append(v)
         plant.step(tau, tj)   # TORQUE(k) drives cycle k+1, as on the bench
     a = {k: np.asarray(v) for k, v in cols.items()}
     return RunRecord(**a, tau_applied=a["tau_cmd"], drive_state=np.full(n, 2),
-                     joint_period=tj, task_period=scenario.controller.Ts,
-                     torque_limit=scenario.controller.torque_saturation, stop_reason="completed")
+                     joint_period=tj, task_period=scenario.controller.ts,
+                     torque_limit=min(scenario.controller.tau_max), stop_reason="completed")
 
 
 def compare(scenario: Scenario) -> dict[str, dict[str, float]]:

@@ -125,7 +125,7 @@ def _scenario() -> Scenario:
     task = sc.task
     return dataclasses.replace(sc, task=dataclasses.replace(
         task, duration=task.duration + OBSERVE_AFTER_S,
-        tangential_speed_steps=task.tangential_speed_steps
+        velocity_desired_steps=task.velocity_desired_steps
         + tuple((task.duration + t, v) for t, v in STOPPING)))
 
 

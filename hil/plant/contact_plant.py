@@ -665,7 +665,7 @@ class ContactPlant:
     def from_scenario(cls, scenario: Scenario) -> ContactPlant:
         """Plant configured from a loaded scenario, at its initial condition."""
         state = initial_state_on_surface(scenario.arm, scenario.sensor, scenario.surface,
-                                         scenario.task.start_point, scenario.task.initial_normal_force,
+                                         scenario.task.start_point, scenario.task.initial_force_normal,
                                          scenario.task.elbow)
         return cls(scenario.arm, scenario.sensor, scenario.surface, state=state,
                    friction=scenario.friction, dt=scenario.simulation.dt,

@@ -59,10 +59,10 @@ def _short_task(ratio: int) -> dict[str, Any]:
     step that divides their joint period."""
     doc = tomllib.loads(DEFAULT_SCENARIO.read_text())
     doc["controller"]["joint_ratio"] = ratio
-    tj = doc["controller"]["Ts"] / ratio
+    tj = doc["controller"]["ts"] / ratio
     doc.setdefault("simulation", {})["dt"] = tj / math.ceil(tj / MAX_DT - 1e-9)
-    doc["task"].update(duration=0.3, normal_force_steps=[[0.0, 10.0], [0.15, 20.0]],
-                       tangential_speed_steps=[[0.0, 0.2]])
+    doc["task"].update(duration=0.3, force_desired_steps=[[0.0, 10.0], [0.15, 20.0]],
+                       velocity_desired_steps=[[0.0, 0.2]])
     return doc
 
 

@@ -123,3 +123,15 @@ def test_a_campaign_of_the_paper_literal_run_gets_its_laws(tmp_path):
     assert float(cfg.force_integral_weight) == pytest.approx(0.05)
     default_cfg, _ = drive_configuration(c, run)
     assert default_cfg.boundary_layer_margin == pytest.approx(1.5)
+
+
+def test_controller_inputs_take_the_parameter_names_and_refuse_the_earlier_ones():
+    """controller.rho sets both joints' rho1 and rho2 (the scenario's keys, named as the drive's
+    parameters); controller.rho_1 and controller.torque_saturation were the earlier names."""
+    from hil.campaign.inputs import check_input_name
+    run = build_run(DEFAULT_SCENARIO, {"controller.rho": 150.0, "controller.tau_max2": 400.0}, 0)
+    c = run.scenario.controller
+    assert (c.rho1, c.rho2, c.tau_max1, c.tau_max2) == (150.0, 150.0, 500.0, 400.0)
+    for old, new in (("rho_1", "rho1"), ("torque_saturation", "tau_max")):
+        with pytest.raises(ValueError, match=rf"'controller.{old}' is now controller.{new}\b"):
+            check_input_name(f"controller.{old}")

@@ -63,7 +63,7 @@ def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
     c.command("set rho2 90", r"rho2 = 90 N m")          # live: taken while running
 
     # a trace of the task's next force step (10 -> 20 N at t = 4 s, every 4 s), armed early
-    c.command("trace setup force_n force_desired", r"trace: force_n, force_desired")
+    c.command("trace setup force_normal force_desired", r"trace: force_normal, force_desired")
     c.command("trace arm step force_desired 5 --pre 20", r"trace armed: step on force_desired")
 
     # a log recorded while the drive runs: its window holds RUNNING time
@@ -101,7 +101,7 @@ def tune_while_running(c: TmuxConsole, out_dir: Path) -> None:
         assert time.monotonic() < deadline, out
         time.sleep(1.0)
     csv = out_dir / "step.csv"
-    c.command(f"trace get {csv}", r"trace: 2048 samples of force_n, force_desired", 120)
+    c.command(f"trace get {csv}", r"trace: 2048 samples of force_normal, force_desired", 120)
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
     t, f, fd = data[:, 0], data[:, 1], data[:, 2]
     assert abs(t[0] + 0.409) < 1e-9 and np.all(np.diff(t) > 0)  # 20 % before the trigger

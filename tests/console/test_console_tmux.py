@@ -40,7 +40,7 @@ def test_bad_input_never_ends_the_session_and_the_shell_explains(tmp_path: Path)
     try:
         c.wait_for(r"connected: .*drive IDLE", 30)
         c.command(f"plotlog {garbage}", r"error: .*garbage\.blf: not a readable \.blf log")
-        c.command("trace arm rising force_n", r"error: `trace arm rising` needs SIG and LEVEL")
+        c.command("trace arm rising force_normal", r"error: `trace arm rising` needs SIG and LEVEL")
         c.command("run --bogus", r"error: run does not take --bogus")
         c.command("help rho1", r"rho1: Sliding amplitude rho of joint 1 .*\n.*default 100; live")
         c.command("list changed", r"every parameter has its default value")
@@ -60,6 +60,8 @@ def test_bad_input_never_ends_the_session_and_the_shell_explains(tmp_path: Path)
             time.sleep(0.5)
         assert "[run] the background task ended: completed" in c.screen(), c.screen()[-2000:]
         c.command("run result", r"faults seen", 30)
+        c.command("quit", r"not saved: the defaults restored, rho1 changed since the last save",
+                  15)                                  # `defaults`, then `load`: not saved
         c.send("quit")
         c.wait_for(r"CONSOLE-EXITED 0", 15)
     finally:
@@ -82,9 +84,9 @@ def test_one_shot_subcommands_for_scripts(tmp_path: Path) -> None:
     r = _oneshot(tmp_path, "get", "rho2", "store_state")
     assert "rho2 = 42 N m" in r.stdout and "store_state = loaded" in r.stdout, r.stdout
     r = _oneshot(tmp_path, "set", "rho2", "-1")
-    assert r.returncode == 1 and "out of range: 0 .. 500 N m" in r.stdout, r.stdout
+    assert r.returncode == 1 and "out of range: 0 .. 500 N m" in r.stderr, r.stderr
     r = _oneshot(tmp_path, "set", "nonsense", "1")
-    assert r.returncode == 1 and "no parameter 'nonsense'" in r.stdout, r.stdout
+    assert r.returncode == 1 and "no parameter 'nonsense'" in r.stderr, r.stderr
 
 
 def test_a_monitor_into_a_pipe_is_plain_snapshots(tmp_path: Path) -> None:
@@ -99,7 +101,7 @@ def test_connection_errors_say_what_to_do(tmp_path: Path) -> None:
     assert r.returncode == 2 and "no CAN interface 'nosuchbus': use one of" in r.stderr
     assert "socketcan" in r.stderr and "loopback" in r.stderr
     r = _oneshot(tmp_path, "--interface", "virtual", "--channel", "nobody", "status")
-    assert r.returncode == 2 and "check that the drive is powered" in r.stdout, r.stdout
+    assert r.returncode == 2 and "check that the drive is powered" in r.stderr, r.stderr
 
 
 def test_a_store_file_of_another_geometry_is_refused_untouched(tmp_path: Path) -> None:

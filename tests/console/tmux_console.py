@@ -26,12 +26,14 @@ class TmuxConsole:
     """One hdcon session in a detached tmux server of its own (its own socket)."""
 
     def __init__(self, args: list[str], home: Path, *, width: int = 120, height: int = 60,
-                 slow: float = 1.0) -> None:
+                 slow: float = 1.0, env: dict[str, str] | None = None) -> None:
+        """env: more environment variables for the console (e.g. python-can's CAN_INTERFACE)."""
         self.socket = f"hdcon-test-{uuid.uuid4().hex[:8]}"
         self.home = home
         self.slow = slow    # timeouts scale with it (10 in the VM, where Python is slower)
         home.mkdir(parents=True, exist_ok=True)
-        env = f"HOME={shlex.quote(str(home))} TERM=xterm-256color"
+        env = " ".join(f"{k}={shlex.quote(v)}" for k, v in
+                       {"HOME": str(home), "TERM": "xterm-256color", **(env or {})}.items())
         cmd = f"cd {shlex.quote(str(REPO))} && env {env} {shlex.quote(str(HDCON))} " \
               + " ".join(shlex.quote(a) for a in args) + "; echo CONSOLE-EXITED $?; sleep 600"
         self._tmux("new-session", "-d", "-s", "c", "-x", str(width), "-y", str(height), cmd)
@@ -75,6 +77,14 @@ class TmuxConsole:
 
     def close(self) -> None:
         subprocess.run(["tmux", "-L", self.socket, "kill-server"], capture_output=True)
+
+
+def loopback_console(tmp_path: Path) -> TmuxConsole:
+    """A console on the loopback bench with its store in tmp_path, connected and IDLE."""
+    c = TmuxConsole(["--interface", "loopback", "--store", str(tmp_path / "store.bin")],
+                    tmp_path / "home")
+    c.wait_for(r"connected: .*drive IDLE", 60)
+    return c
 
 
 def console_env_ok() -> str | None:

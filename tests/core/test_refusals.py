@@ -38,7 +38,7 @@ def _drive_config(fw: drivecore.Firmware, **controller: object):
 
 
 def test_a_torque_saturation_past_the_wire_names_the_wire_limit(fw32) -> None:
-    cfg, limits = _drive_config(fw32, torque_saturation=700.0)
+    cfg, limits = _drive_config(fw32, tau_max1=700.0, tau_max2=700.0)
     why = _why(fw32, _init(fw32, cfg, limits))
     assert "655" in why and "> 0" not in why, why
     with pytest.raises(FirmwareError, match="655"):             # what the bench says

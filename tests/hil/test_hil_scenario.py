@@ -30,11 +30,12 @@ def test_shipped_scenario_loads_with_the_paper_values():
     assert s.simulation.dt == 1e-4
     t = s.task
     assert (t.duration, t.start_point, t.direction, t.elbow) == (1.5, (0.5, 0.3), "ccw", "up")
-    assert [t.normal_force_at(x) for x in (0.0, 0.39, 0.4, 1.5)] == [10.0, 10.0, 20.0, 20.0]
-    assert [t.tangential_speed_at(x) for x in (0.0, 0.99, 1.0, 1.5)] == [0.2, 0.2, 0.4, 0.4]
+    assert [t.force_desired_at(x) for x in (0.0, 0.39, 0.4, 1.5)] == [10.0, 10.0, 20.0, 20.0]
+    assert [t.velocity_desired_at(x) for x in (0.0, 0.99, 1.0, 1.5)] == [0.2, 0.2, 0.4, 0.4]
     c = s.controller
-    assert (c.Ts, c.joint_ratio, c.task_delay, c.rho, c.torque_saturation, c.k_star) == (
-        0.01, 10, 0.01, (100.0, 100.0), 500.0, 1e4)
+    assert (c.ts, c.joint_ratio, c.task_delay, c.rho, c.tau_max, c.k_star) == (
+        0.01, 10, 0.01, (100.0, 100.0), (500.0, 500.0), 1e4)
+    assert c.b0 is None                                    # the drive computes B0 at the start
     assert (c.curvature_compensation, c.force_integral, c.nominal_model) == (False, True, "paper")
     assert c.joint_period == pytest.approx(1e-3)
     assert s.nominal_arm == s.arm                          # defaults to the plant's
@@ -70,10 +71,10 @@ def test_unknown_section_is_refused(doc):
     ("friction", "coefficient", 3.0, r"\[friction\] coefficient = 3.0 is out of range; valid: 0 <= coefficient <= 2"),
     ("simulation", "dt", 1e-3, r"\[simulation\] dt = 0.001 is out of range; valid: 1e-06 <= dt <= 0.0001 s"),
     ("simulation", "dt", 1e-9, r"\[simulation\] dt = 1e-09 is out of range; valid: 1e-06 <= dt <= 0.0001 s"),
-    ("controller", "rho", [100.0, 0.0], r"\[controller\] rho = \[100.0, 0.0\] is out of range"),
+    ("controller", "rho2", 0.0, r"\[controller\] rho2 = 0.0 is out of range; valid: 0 < rho2 <= 100000 N m"),
     ("sensor", "stiffness", 0.0, r"\[sensor\] stiffness = 0.0 is out of range"),
     ("surface", "side", "under", r"\[surface\] side = 'under' is not allowed; valid: one of 'outside', 'inside'"),
-    ("task", "normal_force_steps", [[0.0, 10.0], [0.4, -5.0]], r"\[task\] normal_force_steps\[1\] value -5.0"),
+    ("task", "force_desired_steps", [[0.0, 10.0], [0.4, -5.0]], r"\[task\] force_desired_steps\[1\] value -5.0"),
     ("controller", "joint_ratio", 0, r"\[controller\] joint_ratio = 0 is out of range; valid: 1 <="),
 ])
 def test_out_of_range_value_is_refused_with_its_range(doc, section, key, value, expected):
@@ -88,7 +89,7 @@ def test_out_of_range_value_is_refused_with_its_range(doc, section, key, value, 
     ("controller", "joint_ratio", 10.0, "must be an integer"),
     ("controller", "force_integral", 1, "must be true or false"),
     ("task", "start_point", [0.5], "must be a list of 2 numbers"),
-    ("task", "tangential_speed_steps", [[0.5, 0.2]], "must start at 0"),
+    ("task", "velocity_desired_steps", [[0.5, 0.2]], "must start at 0"),
 ])
 def test_wrong_types_are_refused(doc, section, key, value, expected):
     doc[section][key] = value
@@ -102,8 +103,8 @@ def test_cross_checks(doc):
     with pytest.raises(ScenarioError, match=r"\[task\] start_point .* off the surface"):
         parse_scenario(bad)
     bad = copy.deepcopy(doc)
-    bad["controller"]["Ts"] = 0.00105
-    with pytest.raises(ScenarioError, match=r"Ts / joint_ratio .* integer multiple of \[simulation\] dt"):
+    bad["controller"]["ts"] = 0.00105
+    with pytest.raises(ScenarioError, match=r"ts / joint_ratio .* integer multiple of \[simulation\] dt"):
         parse_scenario(bad)
     bad = copy.deepcopy(doc)
     bad["surface"] = {"type": "circle", "centre": [3.0, 0.0], "radius": 1.5}
@@ -111,7 +112,7 @@ def test_cross_checks(doc):
     with pytest.raises(ScenarioError, match="out of reach"):
         parse_scenario(bad)
     bad = copy.deepcopy(doc)
-    bad["task"]["normal_force_steps"] = [[0.0, 10.0], [2.0, 20.0]]
+    bad["task"]["force_desired_steps"] = [[0.0, 10.0], [2.0, 20.0]]
     with pytest.raises(ScenarioError, match="after duration"):
         parse_scenario(bad)
 
@@ -214,3 +215,36 @@ def test_command_lines_refuse_a_bad_scenario_in_one_line_with_exit_code_2(tmp_pa
     err = capsys.readouterr().err
     assert err.startswith("python -m hil.bench.follower: ") and str(bad) in err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("section, old, value, new", [
+    ("controller", "Ts", 0.01, "ts"),
+    ("controller", "rho", [100.0, 100.0], "rho1 = <N m> and rho2"),
+    ("controller", "torque_saturation", 500.0, "tau_max1 = <N m> and tau_max2"),
+    ("controller", "b0_diagonal", [5.5, 1.1], "b0_1 = <kg m^2> and b0_2"),
+    ("controller", "continuous_velocity_gain", 33.0, "cont_velocity_k_p"),
+    ("task", "normal_force_steps", [[0.0, 10.0]], "force_desired_steps"),
+    ("task", "initial_normal_force", 10.0, "initial_force_normal"),
+])
+def test_an_earlier_key_name_is_refused_naming_the_new_one(doc, section, old, value, new):
+    """A scenario file written before the keys took the parameters' and signals' names fails
+    with the name to use, not with a list of every valid key."""
+    doc[section][old] = value
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, "old.toml")
+    msg = str(err.value)
+    assert f"[{section}]: {old!r} is now called {new}" in msg and "rename it" in msg, msg
+
+
+def test_b0_1_and_b0_2_go_together(doc):
+    doc["controller"]["b0_1"] = 5.5
+    with pytest.raises(ScenarioError, match="b0_1 and b0_2 go together"):
+        parse_scenario(doc)
+    doc["controller"]["b0_2"] = 1.1
+    assert parse_scenario(doc).controller.b0 == (5.5, 1.1)
+
+
+def test_with_controller_refuses_an_earlier_name(doc):
+    from hil.scenario import with_controller
+    with pytest.raises(ScenarioError, match="'torque_saturation' is now called tau_max1"):
+        with_controller(parse_scenario(doc), {"torque_saturation": 400.0})

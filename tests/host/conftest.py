@@ -147,8 +147,8 @@ def bench_run(tmp_path_factory: pytest.TempPathFactory) -> BenchRun:
 
     doc = tomllib.loads(DEFAULT_SCENARIO.read_text())
     doc["task"]["duration"] = 0.6
-    doc["task"]["normal_force_steps"] = [[0.0, 10.0], [0.2, 20.0]]
-    doc["task"]["tangential_speed_steps"] = [[0.0, 0.2], [0.4, 0.3]]
+    doc["task"]["force_desired_steps"] = [[0.0, 10.0], [0.2, 20.0]]
+    doc["task"]["velocity_desired_steps"] = [[0.0, 0.2], [0.4, 0.3]]
     scenario = parse_scenario(doc, "paper-short")
     rec = run_loopback(scenario, VARIANTS[0])
     assert rec.stop_reason == "completed", rec.stop_reason

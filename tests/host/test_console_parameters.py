@@ -62,10 +62,11 @@ def _defaults() -> dict[str, float]:
 
 
 def test_a_load_the_drive_refuses_leaves_nothing_applied(drive: Session, tmp_path: Path) -> None:
-    """ts and rho1 are fine, but task_delay_ticks = 20 > joint_ratio only the drive's
+    """ts and rho1 are fine (ts = 20 ms: a 500 Hz joint cycle, within the bus budget), but
+    task_delay_ticks = 20 > joint_ratio only the drive's
     validation of the whole configuration refuses: ts and rho1 are written back, last first."""
     path = tmp_path / "tuned.toml"
-    path.write_text("[parameters]\nts = 0.005\ntask_delay_ticks = 20\nrho1 = 80\n")
+    path.write_text("[parameters]\nts = 0.02\ntask_delay_ticks = 20\nrho1 = 80\n")
     said = drive.type(f"load {path}")
     assert drive.console.failed
     assert "rolled back 2 written parameter(s): rho1, ts" in said, said
@@ -101,12 +102,12 @@ def test_a_roll_back_that_fails_says_what_stays_and_marks_unsaved(
         return real_write(spec, value)
     monkeypatch.setattr(client, "write", write)
     path = tmp_path / "tuned.toml"
-    path.write_text("[parameters]\nts = 0.005\ntask_delay_ticks = 20\nrho1 = 80\n")
+    path.write_text("[parameters]\nts = 0.02\ntask_delay_ticks = 20\nrho1 = 80\n")
     said = drive.type(f"load {path}")
     monkeypatch.undo()
     assert "rolling back failed, these may hold the file's value: rho1" in said, said
     assert "ts (" in said and drive.console.unsaved
-    assert drive.values()["rho1"] == 80.0 and drive.values()["ts"] == pytest.approx(0.005)
+    assert drive.values()["rho1"] == 80.0 and drive.values()["ts"] == pytest.approx(0.02)
 
 
 @pytest.mark.parametrize("typed, says", [

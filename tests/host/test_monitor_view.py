@@ -81,8 +81,8 @@ def test_tracker_counts_host_rejects_and_uses_a_surface():
                       history=10)
     tel = tracker.snapshot(now=0.0)
     assert tel.host_e2e_errors == 2
-    assert tel.force_label == "F.n" and tel.force == pytest.approx(20.0, abs=1e-3)
-    assert tel.velocity_label == "v.t" and tel.velocity == pytest.approx(0.2, abs=1e-4)
+    assert tel.force_label == "force_normal" and tel.force == pytest.approx(20.0, abs=1e-3)
+    assert tel.velocity_label == "velocity_tangential" and tel.velocity == pytest.approx(0.2, abs=1e-4)
     assert len(tracker.history["force"]) == 10                  # the deques are bounded
     assert list(tracker.history["force_desired"])[-1] == pytest.approx(20.0)
     assert tracker.snapshot(now=1000.0 + 0.3 + 5.0).frames_per_s == 0.0   # all too old

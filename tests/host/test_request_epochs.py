@@ -47,7 +47,7 @@ def test_commands_and_traces_in_a_later_epoch(drive, clients) -> None:
     client.command("CLEAR_FAULT")                         # numbered after drive_command_number
     assert int(d.state) == lib.HDC_DRIVE_IDLE
     assert int(d.rx[lib.HDC_RX_DRIVE_COMMAND].last_request) == far_cmd + 1
-    client.trace_configure(["force_n", "force_desired"])
+    client.trace_configure(["force_normal", "force_desired"])
     assert int(d.trace.channels) == 2
     assert int(d.rx[lib.HDC_RX_TRACE_READ].last_request) == far_trace + 1
 
@@ -72,8 +72,8 @@ def test_after_a_drive_reset_trace_requests_get_back_in(drive, clients) -> None:
     client = _client(drive.handle)
     clients.append(client)
     _far_on(d, lib.HDC_RX_TRACE_READ, 2 * _span(client, "TRACE_READ") + 9)
-    client.trace_configure(["force_n"])
+    client.trace_configure(["force_normal"])
     assert lib.hdc_e2e_p02_rx_init(drive.fw.ffi.addressof(d.rx[lib.HDC_RX_TRACE_READ])) == 0
-    client.trace_configure(["force_n", "force_desired"])   # silence, resync at 0, again
+    client.trace_configure(["force_normal", "force_desired"])   # silence, resync at 0, again
     assert int(d.trace.channels) == 2
     assert int(d.rx[lib.HDC_RX_TRACE_READ].last_request) < _span(client, "TRACE_READ")

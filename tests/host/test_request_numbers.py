@@ -48,7 +48,7 @@ def test_a_restarted_client_resumes_after_the_drives_numbers(drive, clients) -> 
     first.estop()
     first.command("CLEAR_FAULT")
     assert int(d.state) == lib.HDC_DRIVE_IDLE
-    first.trace_configure(["force_n"])
+    first.trace_configure(["force_normal"])
     # a new console on the same drive starts its numbering at 0: the drive answers STALE with
     # its last number, or the client reads it (drive_command_number, trace_read_number)
     second = _client(drive.handle)
@@ -58,7 +58,7 @@ def test_a_restarted_client_resumes_after_the_drives_numbers(drive, clients) -> 
     second.estop()
     second.command("CLEAR_FAULT")
     assert int(d.state) == lib.HDC_DRIVE_IDLE
-    second.trace_configure(["force_n", "force_desired"])
+    second.trace_configure(["force_normal", "force_desired"])
     assert int(d.trace.channels) == 2
     # and the first one, now behind, resumes in turn
     assert first.write(rho1, 75.0) == 75.0

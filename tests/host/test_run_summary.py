@@ -100,7 +100,7 @@ def test_without_a_surface_force_is_the_norm_and_speed_unsigned(synthetic):
     assert not sig.has_surface and sig.f_normal is None and sig.v_tangential is None
     np.testing.assert_allclose(sig.force, np.hypot(sig.fx, sig.fy))
     s = summarize(log)
-    assert s.force_label == "|F|"
+    assert s.force_label == "force_magnitude"
     assert s.segments[1].force_overshoot_pct == pytest.approx(30.0, abs=0.01)
     # with the surface the normal of a line along -y is F.n = -fy: a wrong sign would show
     with_surface = task_signals(log, surface=SURFACE)

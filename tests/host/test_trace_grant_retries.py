@@ -44,7 +44,7 @@ def test_a_split_grant_is_tried_again(splits):
     node = SplittingDrive(splits)
     client = DriveClient(DriveLink(node.handle), timeout=0.5, retries=1)
     try:
-        client.trace_configure(["force_n", "force_desired"])
+        client.trace_configure(["force_normal", "force_desired"])
         assert node.splits == 0, "the test did not split the grant"
     finally:
         client.close()
@@ -56,7 +56,7 @@ def test_a_grant_that_never_holds_is_refused_in_words():
     client = DriveClient(DriveLink(node.handle), timeout=0.5, retries=1)
     try:
         with pytest.raises(DriveError, match="refused"):
-            client.trace_configure(["force_n"])
+            client.trace_configure(["force_normal"])
     finally:
         client.close()
         client.bus.shutdown()

@@ -84,7 +84,7 @@ def test_scales_and_units(db) -> None:
         assert (sig(joint, "position").scale, sig(joint, "position").unit) == (1e-6, "rad")
         assert (sig(joint, "velocity").scale, sig(joint, "velocity").unit) == (1e-5, "rad/s")
         assert sig(joint, "position").length == 24 and sig(joint, "position").is_signed
-    assert (sig("TORQUE_CMD", "tau1").scale, sig("TORQUE_CMD", "tau1").unit) == (0.02, "Nm")
+    assert (sig("TORQUE_CMD", "tau1").scale, sig("TORQUE_CMD", "tau1").unit) == (0.02, "N m")
     assert (sig("FORCE_MEAS", "fx").scale, sig("FORCE_MEAS", "fx").length) == (1e-4, 24)
     assert (sig("TASK_SETPOINT", "f_d").scale, sig("TASK_SETPOINT", "v_d").scale) == (0.01, 1e-4)
     assert sig("DRIVE_STATUS", "joint_tick_time").scale == 0.1

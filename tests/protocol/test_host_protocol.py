@@ -51,7 +51,7 @@ def test_choice_names_are_accepted(proto: Protocol) -> None:
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_encoder_refuses_non_finite_values(proto: Protocol, bad: float) -> None:
-    with pytest.raises(EncodeError, match=r"'tau1' of TORQUE_CMD .*finite.*\[-655\.36, 655\.34\] Nm"):
+    with pytest.raises(EncodeError, match=r"'tau1' of TORQUE_CMD .*finite.*\[-655\.36, 655\.34\] N m"):
         proto.encode("TORQUE_CMD", {**TORQUE, "tau1": bad})
     with pytest.raises(EncodeError, match="'value' of PARAM_REQUEST"):
         proto.encode("PARAM_REQUEST", {"op": 1, "param_id": 3, "sequence": 0, "value": bad})
@@ -60,7 +60,7 @@ def test_encoder_refuses_non_finite_values(proto: Protocol, bad: float) -> None:
 
 def test_encoder_refuses_out_of_range_and_bad_values(proto: Protocol) -> None:
     with pytest.raises(EncodeError, match=r"'tau2' of TORQUE_CMD = 700 is outside \[-655\.36, "
-                                          r"655\.34\] Nm"):
+                                          r"655\.34\] N m"):
         proto.encode("TORQUE_CMD", {**TORQUE, "tau2": 700.0})
     with pytest.raises(EncodeError, match=r"'position' of JOINT1_MEAS = -9 is outside"):
         proto.encode("JOINT1_MEAS", {"position": -9.0, "velocity": 0.0})

@@ -389,7 +389,7 @@ struct hdc_can_sync_t {
     uint8_t counter;
 
     /**
-     * Joint-cycle number, +1 per SYNC, wraps 59999 -> 0 (60000 is a multiple of every supported joint_ratio, so task cycles stay aligned across the wrap).
+     * cycle: joint-cycle number, +1 per SYNC, wraps 59999 -> 0 (60000 is a multiple of every supported joint_ratio, so task cycles stay aligned across the wrap).
      *
      * Range: 0..59999 (0..59999 -)
      * Scale: 1
@@ -425,7 +425,7 @@ struct hdc_can_joint1_meas_t {
     uint8_t counter;
 
     /**
-     * Joint 1 angle q1 [rad], resolution 1e-6 rad.
+     * q1 [rad]: joint 1 angle q1, resolution 1e-6 rad.
      *
      * Range: -8388608..8388607 (-8.38861..8.38861 rad)
      * Scale: 1e-06
@@ -434,7 +434,7 @@ struct hdc_can_joint1_meas_t {
     int32_t position;
 
     /**
-     * Joint 1 rate dq1/dt [rad/s], resolution 1e-5 rad/s.
+     * qd1 [rad/s]: joint 1 rate dq1/dt, resolution 1e-5 rad/s.
      *
      * Range: -8388608..8388607 (-83.88608..83.88607 rad/s)
      * Scale: 1e-05
@@ -470,7 +470,7 @@ struct hdc_can_joint2_meas_t {
     uint8_t counter;
 
     /**
-     * Joint 2 angle q2 [rad], resolution 1e-6 rad.
+     * q2 [rad]: joint 2 angle q2, resolution 1e-6 rad.
      *
      * Range: -8388608..8388607 (-8.38861..8.38861 rad)
      * Scale: 1e-06
@@ -479,7 +479,7 @@ struct hdc_can_joint2_meas_t {
     int32_t position;
 
     /**
-     * Joint 2 rate dq2/dt [rad/s], resolution 1e-5 rad/s.
+     * qd2 [rad/s]: joint 2 rate dq2/dt, resolution 1e-5 rad/s.
      *
      * Range: -8388608..8388607 (-83.88608..83.88607 rad/s)
      * Scale: 1e-05
@@ -515,7 +515,7 @@ struct hdc_can_torque_cmd_t {
     uint8_t counter;
 
     /**
-     * Drive state when the torques were computed.
+     * drive_state: drive state when the torques were computed.
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -524,7 +524,7 @@ struct hdc_can_torque_cmd_t {
     uint8_t drive_state;
 
     /**
-     * The SYNC cycle number these torques answer.
+     * cycle: the SYNC cycle number these torques answer.
      *
      * Range: 0..59999 (0..59999 -)
      * Scale: 1
@@ -533,18 +533,18 @@ struct hdc_can_torque_cmd_t {
     uint16_t cycle;
 
     /**
-     * Joint 1 torque [Nm], resolution 0.02 Nm.
+     * tau1 [N m]: joint 1 torque, resolution 0.02 N m.
      *
-     * Range: -32768..32767 (-655.36..655.34 Nm)
+     * Range: -32768..32767 (-655.36..655.34 N m)
      * Scale: 0.02
      * Offset: 0
      */
     int16_t tau1;
 
     /**
-     * Joint 2 torque [Nm], resolution 0.02 Nm.
+     * tau2 [N m]: joint 2 torque, resolution 0.02 N m.
      *
-     * Range: -32768..32767 (-655.36..655.34 Nm)
+     * Range: -32768..32767 (-655.36..655.34 N m)
      * Scale: 0.02
      * Offset: 0
      */
@@ -578,7 +578,7 @@ struct hdc_can_force_meas_t {
     uint8_t counter;
 
     /**
-     * Contact force along base x [N], resolution 1e-4 N.
+     * force_x [N]: contact force along base x, resolution 1e-4 N.
      *
      * Range: -8388608..8388607 (-838.8608..838.8607 N)
      * Scale: 0.0001
@@ -587,7 +587,7 @@ struct hdc_can_force_meas_t {
     int32_t fx;
 
     /**
-     * Contact force along base y [N], resolution 1e-4 N.
+     * force_y [N]: contact force along base y, resolution 1e-4 N.
      *
      * Range: -8388608..8388607 (-838.8608..838.8607 N)
      * Scale: 0.0001
@@ -623,7 +623,7 @@ struct hdc_can_task_setpoint_t {
     uint8_t counter;
 
     /**
-     * Selection bitmask: bit0 tangential axis force-controlled, bit1 normal axis force-controlled; a clear bit means velocity-controlled.
+     * force_axes: selection bitmask: bit0 tangential axis force-controlled, bit1 normal axis force-controlled; a clear bit means velocity-controlled.
      *
      * Range: 0..3 (0..3 -)
      * Scale: 1
@@ -632,7 +632,7 @@ struct hdc_can_task_setpoint_t {
     uint8_t force_axes;
 
     /**
-     * Desired contact force F_d [N], resolution 0.01 N.
+     * force_desired [N]: desired contact force F_d, resolution 0.01 N.
      *
      * Range: -32768..32767 (-327.68..327.67 N)
      * Scale: 0.01
@@ -641,7 +641,7 @@ struct hdc_can_task_setpoint_t {
     int16_t f_d;
 
     /**
-     * Desired task speed v_d [m/s], resolution 1e-4 m/s.
+     * velocity_desired [m/s]: desired task speed v_d, resolution 1e-4 m/s.
      *
      * Range: -32768..32767 (-3.2768..3.2767 m/s)
      * Scale: 0.0001
@@ -650,7 +650,7 @@ struct hdc_can_task_setpoint_t {
     int16_t v_d;
 
     /**
-     * The joint cycle n the set-point was sent in (the cycle after the last TORQUE_CMD or SYNC the host heard); set by the E2E sender like the counter (n mod 16) and the CRC (epoch (n / 16) mod 250).
+     * cycle: the joint cycle n the set-point was sent in (the cycle after the last TORQUE_CMD or SYNC the host heard); set by the E2E sender like the counter (n mod 16) and the CRC (epoch (n / 16) mod 250).
      *
      * Range: 0..59999 (0..59999 -)
      * Scale: 1
@@ -686,7 +686,7 @@ struct hdc_can_drive_status_t {
     uint8_t counter;
 
     /**
-     * Current drive state.
+     * drive_state: current drive state.
      *
      * Range: 0..15 (0..15 -)
      * Scale: 1
@@ -695,7 +695,7 @@ struct hdc_can_drive_status_t {
     uint8_t drive_state;
 
     /**
-     * Latched fault flags; the bits are listed in protocol/faults.toml.
+     * fault_bits: latched fault flags; the bits are listed in protocol/faults.toml.
      *
      * Range: 0..65535 (0..65535 -)
      * Scale: 1
@@ -704,7 +704,7 @@ struct hdc_can_drive_status_t {
     uint16_t fault_bits;
 
     /**
-     * Received frames rejected by the E2E check since start, saturates at 255.
+     * e2e_errors: received frames rejected by the E2E check since start, saturates at 255.
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -713,7 +713,7 @@ struct hdc_can_drive_status_t {
     uint8_t e2e_errors;
 
     /**
-     * Joint cycles that missed their deadline since start, saturates at 255.
+     * deadline_misses: joint cycles that missed their deadline since start, saturates at 255.
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -722,7 +722,7 @@ struct hdc_can_drive_status_t {
     uint8_t deadline_misses;
 
     /**
-     * Longest joint tick since the previous DRIVE_STATUS [us], resolution 0.1 us; 0 = not measured.
+     * joint_tick_time [us]: longest joint tick since the previous DRIVE_STATUS, resolution 0.1 us; 0 = not measured.
      *
      * Range: 0..65535 (0..6553.5 us)
      * Scale: 0.1
@@ -830,7 +830,7 @@ struct hdc_can_trace_data_t {
     uint16_t index;
 
     /**
-     * Recorded value (IEEE float32, the signal's unit, protocol/trace.toml).
+     * Recorded value (IEEE float32) of the channel's trace signal (protocol/trace.toml), in its unit (protocol/signals.toml).
      *
      * Range: -3.4e+38..3.4e+38 (-3.4e+38..3.4e+38 -)
      * Scale: 1
