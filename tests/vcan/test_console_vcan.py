@@ -11,9 +11,11 @@ import sys
 import time
 from pathlib import Path
 
+import can
 import pytest
 
 from hil.bench.vcan import DRIVE_BINARY
+from protocol.dbc import load_database
 from tests.console.session import full_session
 from tests.console.tmux_console import REPO, TmuxConsole, console_env_ok
 
@@ -45,6 +47,21 @@ def _drive(channel: str, store: Path, log: Path) -> Process:
                     "--sync-watchdog-ms", "0"], log)
 
 
+def _wait_for_cycles(channel: str, timeout_s: float = 600.0) -> None:
+    """Until the drive's DRIVE_STATUS is on the bus: the plant node runs and SYNCs flow. The
+    console's connect waits only 3 s for one, and the plant node's start-up (Python imports,
+    numba) takes much longer than that in the VM; timeout_s only guards against a hang."""
+    status_id = load_database().get_message_by_name("DRIVE_STATUS").frame_id
+    deadline = time.monotonic() + timeout_s
+    with can.Bus(interface="socketcan", channel=channel) as bus:
+        while time.monotonic() < deadline:
+            msg = bus.recv(1.0)
+            if msg is not None and msg.arbitration_id == status_id:
+                return
+    raise AssertionError(f"no DRIVE_STATUS on {channel} within {timeout_s:g} s: see the drive "
+                         "and plant logs")
+
+
 def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: Path) -> None:
     why = console_env_ok()
     if why:
@@ -55,12 +72,14 @@ def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: P
     procs["plant"] = Process([sys.executable, "-m", "hil.bench.plant_node", "--interface", "socketcan",
                               "--channel", channel, "--reply-timeout", "0.5"],
                              tmp_path / "plant.log")
+    _wait_for_cycles(channel)
     args = ["--interface", "socketcan", "--channel", channel]
     console = TmuxConsole(args, tmp_path / "home", slow=SLOW)
 
     def power_cycle_and_reconnect() -> TmuxConsole:
         procs["drive"].stop()
         procs["drive"] = _drive(channel, store, tmp_path / "drive2.log")
+        _wait_for_cycles(channel)
         return TmuxConsole(args, tmp_path / "home", slow=SLOW)
 
     try:
