@@ -177,7 +177,11 @@ class Bench:
             if name == "DRIVE_STATUS":
                 self._last_status = values
                 self.drive_e2e_errors = int(values[self._e2e_errors_at])
-                want_status = False
+                # the heartbeat is the status after this cycle's torque (the drive sends
+                # them in that order); one before it answered something else (an E-stop
+                # answered at once), and the heartbeat is still to come
+                if torque is not None:
+                    want_status = False
             elif name == "TORQUE_CMD" and int(values[i_cycle]) == want_cycle:
                 torque = (int(values[i_state]), values[i_tau1], values[i_tau2])
         if want_status and torque is not None:

@@ -9,9 +9,11 @@ import drivecore
 from hil.bench.lockstep import Bench, BenchTiming
 from hil.bench.firmware_config import firmware_config
 from hil.bench.in_process_drive import InProcessDrive
+from hil.bench.sync_bus import SynchronousBus
 from hil.experiments.paper import VARIANTS, run_loopback
 from hil.experiments.records import save_bus_log
 from hil.scenario import load_scenario
+from protocol.codec import Protocol, load_database
 
 
 class DyingDrive(InProcessDrive):
@@ -61,3 +63,44 @@ def test_bus_log_reads_back_frame_for_frame(tmp_path):
         assert a.arbitration_id == b.msg.arbitration_id
         assert bytes(a.data) == bytes(b.msg.data)
         assert abs(a.timestamp - b.timestamp) < 1e-6
+
+
+class StopBeforeSyncDrive(InProcessDrive):
+    """An E-stop from another node that the drive reads just before a task cycle's SYNC: its
+    at-once answer (a zero TORQUE_CMD and an ESTOP DRIVE_STATUS) comes before the SYNC's
+    answer and heartbeat. Keeps the bus as it was: each frame, then the frames sent for it."""
+
+    def __init__(self, *args, stop_at: int, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.stop_at = stop_at
+        self.wire: list[can.Message] = []
+        self.sync = load_database().get_message_by_name("SYNC")
+
+    def handle(self, msg: can.Message) -> list[can.Message]:
+        self.wire.append(msg)
+        out = []
+        if (msg.arbitration_id == self.sync.frame_id
+                and self.sync.decode(msg.data)["cycle"] == self.stop_at):
+            out += super().handle(Protocol().encode("EMERGENCY_STOP", {"reason": 1}))
+        out += super().handle(msg)
+        self.wire.extend(out)
+        return out
+
+
+def test_a_stop_answered_before_the_sync_leaves_the_heartbeat_in_its_cycle():
+    """The bench logs each cycle's frames in bus order: the heartbeat that follows the
+    SYNC's torque, not the stop's status read before it, closes the cycle (the vcan suite
+    caught the heartbeat logged after the next cycle's frames)."""
+    sc = load_scenario()
+    fw = drivecore.load("f32")
+    cfg = firmware_config(fw, sc, VARIANTS[0])
+    ratio = sc.controller.joint_ratio
+    drive = StopBeforeSyncDrive(None, cfg, fw, stop_at=40 * ratio)   # a task cycle
+    with SynchronousBus(drive, channel="stop-before-sync") as bus:
+        bench = Bench(sc, bus)
+        rec = bench.run()
+    assert "ESTOP" in rec.stop_reason
+    benched = [(f.msg.arbitration_id, bytes(f.msg.data)) for f in rec.frames]
+    wire = [(m.arbitration_id, bytes(m.data)) for m in drive.wire]
+    assert benched == wire[:len(benched)]
+    assert bench.lost_heartbeats == 0
