@@ -170,3 +170,9 @@ include firmware/fuzz/fuzz.mk
 include tests/sanitize/sanitize.mk
 include tools/misra/misra.mk
 include hil/faults.mk
+
+# Flashing over CAN (issue 16): the portable bootloader core and its cffi library, the Linux
+# hdc-boot and native images, the STM32G474 bootloader and signed application images.
+-include firmware/boot/boot.mk
+-include firmware/ports/linux/boot.mk
+-include firmware/ports/stm32g474/boot.mk
