@@ -42,9 +42,13 @@ native: $(NATIVE)/libhdc_f32.so $(NATIVE)/libhdc_f64.so $(NATIVE)/hdc_f32.cdef $
         $(NATIVE)/hdc-drive
 
 # The drive as a Linux process on SocketCAN (firmware/ports/linux), float32 like the target.
+# Only the port's top directory: hdc-boot's sources are in firmware/ports/linux/boot/. The
+# application side of flashing (UDS, confirm) comes from the boot core: DRIVE_BOOT_* are set
+# by firmware/ports/linux/boot.mk, included below (the recipe expands them when it runs).
 LINUX_SRCS := $(sort $(wildcard firmware/ports/linux/*.c))
 $(NATIVE)/hdc-drive: $(LINUX_SRCS) $(LIB_SRCS) $(FW_HDRS) $(wildcard firmware/ports/linux/*.h) | $(NATIVE)
-	$(CC) $(WARN) $(FPFLAGS) -O2 $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) $(LIB_SRCS) -o $@ -lm
+	$(CC) $(WARN) $(FPFLAGS) -O2 $(DRIVE_BOOT_CFLAGS) $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) $(LIB_SRCS) \
+	    $(DRIVE_BOOT_INPUTS) -o $@ $(DRIVE_BOOT_LDFLAGS) -lm
 
 # The same sources build in float32 (the target's type) and in double (reference). The
 # library carries the Linux port's file-backed flash too, so the in-process drive keeps its

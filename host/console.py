@@ -981,6 +981,21 @@ class Console(cmd.Cmd):
             return self._complete_names(text, ["immediate", "rising", "falling", "step", "fault"])
         return self._complete_names(text, [s.name for s in load_trace_signals()])
 
+    # ------------------------------------------------------------ flash (host/console_flash.py)
+    def do_flash(self, line: str) -> None:
+        """flash IMAGE [--no-confirm-wait] [--confirm-timeout S] [--service-key PEM]: update the
+        drive's firmware over CAN with a signed image (`make image`, `make native-images`); the
+        drive must not be ARMED or RUNNING. Its bootloader takes the image into the slot that is
+        not running, checks signature and hash, installs it and reboots into it; the new image
+        confirms itself after 1000 taken SYNCs (waited for unless --no-confirm-wait), else the
+        next reset rolls back. A refusal leaves the running image as it was. The unlock key is
+        $HDC_SERVICE_KEY, else the development key (tools/keys/dev, NOT FOR PRODUCTION)."""
+        from .console_flash import do_flash     # here: its UDS and crypto imports cost one-shots
+        do_flash(self, line)
+
+    def complete_flash(self, text: str, *_: Any) -> list[str]:
+        return _files(text)
+
     # ------------------------------------------------------------ leaving
     def do_quit(self, line: str) -> bool:
         """quit: leave the console (the drive keeps its state). With parameter changes not
@@ -1223,7 +1238,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         ok = console.connect()
         if args.command:
-            if not ok:
+            if not ok and args.command[:1] != ["flash"]:   # flash also serves a drive stuck in its bootloader
                 return 2
             # `hdcon set rho1 80 ';' save`: several commands on one connection (the loopback
             # bench's drive lives as long as the console, so a set without save is lost)

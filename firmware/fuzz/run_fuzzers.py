@@ -24,8 +24,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 # Longest input per harness: enough for a few hundred frames or a store image and its
-# operations, short enough that one input stays well under a millisecond.
-MAX_LEN = {"drive_rx": 1024, "param_service": 512, "param_store": 2048, "unpack": 16}
+# operations, short enough that one input stays well under a millisecond (uds_server: a
+# signed image's TransferData and the requests around it; its runs take about a millisecond,
+# most of it Ed25519).
+MAX_LEN = {"drive_rx": 1024, "param_service": 512, "param_store": 2048, "unpack": 16,
+           "uds_server": 4096}
 TIMEOUT_S = 10        # one input taking longer is a finding (a hang)
 RSS_LIMIT_MB = 2048
 FINDING_PREFIXES = ("crash-", "leak-", "timeout-", "oom-")

@@ -15,7 +15,9 @@ typedef enum {
     HDC_FLASH_E_RANGE = -1,      /* offset/length outside the medium, or page >= page_count */
     HDC_FLASH_E_ALIGN = -2,      /* program offset or length not a multiple of write_unit */
     HDC_FLASH_E_NOT_ERASED = -3, /* program over bytes that are not 0xFF */
-    HDC_FLASH_E_IO = -4          /* the medium failed (file error, flash controller error) */
+    HDC_FLASH_E_IO = -4,         /* the medium failed (file error, flash controller error) */
+    HDC_FLASH_E_ECC = -5         /* read of a unit whose data and ECC disagree (an ECC double
+                                  * error, left by a cut during its program or erase) */
 } hdc_flash_result;
 
 typedef struct {

@@ -14,6 +14,11 @@
  *   the rest is untouched. The torn unit becomes old & noise: programming only clears bits,
  *   so every torn byte is some "old & x"; we let x be arbitrary rather than "new | x" (the
  *   physically likelier subset), which makes the garbage harsher than a real cut's.
+ * - ECC mode: the units such a tear leaves (the unit in flight of a program, every unit of the
+ *   partly erased half of a page) are marked in ecc_bad; a read covering a marked unit fails
+ *   with HDC_FLASH_E_ECC, as the STM32G4's ECC double-error detection does, until an erase of
+ *   the page completes. The map is kept with ECC mode off too, so a test can switch it on
+ *   after the fact.
  * The noise is a hash of the address and the wear counters: deterministic, so a failing
  * test replays exactly, and no mutable state outside the struct (the ops table too lives in
  * the struct: the code rules allow no writable data, and a PIC build puts a const table of
@@ -45,6 +50,43 @@ static uint8_t noise(const hdc_ram_flash *rf, uint32_t addr)
     return (uint8_t)(mix32(seed ^ addr) >> 8);
 }
 
+/* Torn-unit map: one bit per write unit. */
+static void set_ecc_bad(hdc_ram_flash *rf, uint32_t offset, uint32_t len, bool bad)
+{
+    uint32_t u;
+    uint32_t first = offset / rf->write_unit;
+    uint32_t end = (offset + len + rf->write_unit - 1U) / rf->write_unit;
+    for (u = first; u < end; ++u) {
+        if (bad) {
+            rf->ecc_bad[u / 8U] = (uint8_t)(rf->ecc_bad[u / 8U] | (uint8_t)(1U << (u % 8U)));
+        } else {
+            rf->ecc_bad[u / 8U] = (uint8_t)(rf->ecc_bad[u / 8U] & (uint8_t)~(1U << (u % 8U)));
+        }
+    }
+}
+
+static bool any_ecc_bad(const hdc_ram_flash *rf, uint32_t offset, uint32_t len)
+{
+    uint32_t u;
+    uint32_t first = offset / rf->write_unit;
+    uint32_t end = (offset + len + rf->write_unit - 1U) / rf->write_unit;
+    for (u = first; u < end; ++u) {
+        if ((rf->ecc_bad[u / 8U] & (uint8_t)(1U << (u % 8U))) != 0U) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* Counts an op touching [offset, offset + len) against the watched region. */
+static void watch(hdc_ram_flash *rf, uint32_t offset, uint32_t len)
+{
+    if ((rf->watch_len > 0U) && (offset < (rf->watch_offset + rf->watch_len))
+        && (rf->watch_offset < (offset + len))) {
+        rf->watch_hits++;
+    }
+}
+
 static bool in_range(const hdc_ram_flash *rf, uint32_t offset, uint32_t len)
 {
     /* written so that offset + len cannot overflow */
@@ -73,6 +115,9 @@ static int ram_read(void *ctx, uint32_t offset, uint8_t *dst, uint32_t len)
     if (!in_range(rf, offset, len) || ((dst == NULL) && (len > 0U))) {
         return HDC_FLASH_E_RANGE;
     }
+    if (rf->ecc && (len > 0U) && any_ecc_bad(rf, offset, len)) {
+        return HDC_FLASH_E_ECC;
+    }
     if (len > 0U) {
         (void)memcpy(dst, &rf->mem[offset], len);
     }
@@ -94,16 +139,21 @@ static int ram_erase_page(void *ctx, uint32_t page)
     base = page * rf->page_size;
     if (!survives_op(rf)) {
         if (rf->tear) {
+            watch(rf, base, rf->page_size);
             half = rf->page_size / 2U;
             (void)memset(&rf->mem[base], 0xFF, half);
+            set_ecc_bad(rf, base, half, false);
             for (i = half; i < rf->page_size; ++i) {
                 rf->mem[base + i] = (uint8_t)(rf->mem[base + i] | noise(rf, base + i));
             }
+            set_ecc_bad(rf, base + half, rf->page_size - half, true);
             rf->erases++;
         }
         return HDC_FLASH_E_IO;
     }
+    watch(rf, base, rf->page_size);
     (void)memset(&rf->mem[base], 0xFF, rf->page_size);
+    set_ecc_bad(rf, base, rf->page_size, false);
     rf->erases++;
     return HDC_FLASH_OK;
 }
@@ -131,16 +181,19 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
     }
     if (!survives_op(rf)) {
         if (rf->tear && (len > 0U)) {
+            watch(rf, offset, len);
             done = (len / rf->write_unit / 2U) * rf->write_unit;
             (void)memcpy(&rf->mem[offset], src, done);
             torn_end = done + rf->write_unit;
             for (i = done; i < torn_end; ++i) {
                 rf->mem[offset + i] = (uint8_t)(rf->mem[offset + i] & noise(rf, offset + i));
             }
+            set_ecc_bad(rf, offset + done, rf->write_unit, true);
             rf->programs++;
         }
         return HDC_FLASH_E_IO;
     }
+    watch(rf, offset, len);
     if (len > 0U) {
         (void)memcpy(&rf->mem[offset], src, len);
     }
@@ -148,20 +201,22 @@ static int ram_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t 
     return HDC_FLASH_OK;
 }
 
-bool hdc_ram_flash_init(hdc_ram_flash *rf, hdc_flash *flash, uint32_t page_size,
-                        uint32_t page_count, uint32_t write_unit)
+/* Common part of both inits: the caller has checked the geometry against the cells. */
+static void start(hdc_ram_flash *rf, hdc_flash *flash, uint32_t page_size, uint32_t page_count,
+                  uint32_t write_unit)
 {
-    if ((rf == NULL) || (flash == NULL) || (page_size == 0U) || (page_count == 0U)
-        || (write_unit == 0U) || ((page_size % write_unit) != 0U)
-        || (page_count > ((uint32_t)HDC_RAM_FLASH_MAX_BYTES / page_size))) {
-        return false;
-    }
-    (void)memset(rf, 0, sizeof(*rf));
-    (void)memset(rf->mem, 0xFF, sizeof(rf->mem));
     rf->size = page_size * page_count;
+    (void)memset(rf->mem, 0xFF, rf->size);
+    (void)memset(rf->ecc_bad, 0, ((rf->size / write_unit) + 7U) / 8U);
     rf->ops_left = -1;
     rf->tear = false;
     rf->powered = true;
+    rf->ecc = false;
+    rf->erases = 0U;
+    rf->programs = 0U;
+    rf->watch_offset = 0U;
+    rf->watch_len = 0U;
+    rf->watch_hits = 0U;
     rf->page_size = page_size;
     rf->write_unit = write_unit;
     rf->ops.read = ram_read;
@@ -172,6 +227,43 @@ bool hdc_ram_flash_init(hdc_ram_flash *rf, hdc_flash *flash, uint32_t page_size,
     flash->page_size = page_size;
     flash->page_count = page_count;
     flash->write_unit = write_unit;
+}
+
+static bool geometry_ok(uint32_t page_size, uint32_t page_count, uint32_t write_unit,
+                        uint32_t mem_bytes)
+{
+    return (page_size != 0U) && (page_count != 0U) && (write_unit != 0U)
+        && ((page_size % write_unit) == 0U) && (page_count <= (mem_bytes / page_size));
+}
+
+bool hdc_ram_flash_init(hdc_ram_flash *rf, hdc_flash *flash, uint32_t page_size,
+                        uint32_t page_count, uint32_t write_unit)
+{
+    if ((rf == NULL) || (flash == NULL)
+        || !geometry_ok(page_size, page_count, write_unit, (uint32_t)HDC_RAM_FLASH_MAX_BYTES)) {
+        return false;
+    }
+    (void)memset(rf, 0, sizeof(*rf));
+    (void)memset(rf->own_mem, 0xFF, sizeof(rf->own_mem));
+    rf->mem = rf->own_mem;
+    rf->ecc_bad = rf->own_ecc;  /* 1 bit per unit, unit >= 1 B: always big enough */
+    start(rf, flash, page_size, page_count, write_unit);
+    return true;
+}
+
+bool hdc_ram_flash_init_on(hdc_ram_flash *rf, hdc_flash *flash, uint8_t *mem, uint32_t mem_bytes,
+                           uint8_t *ecc_bad, uint32_t ecc_bytes, uint32_t page_size,
+                           uint32_t page_count, uint32_t write_unit)
+{
+    if ((rf == NULL) || (flash == NULL) || (mem == NULL) || (ecc_bad == NULL)
+        || !geometry_ok(page_size, page_count, write_unit, mem_bytes)
+        || (((((page_size * page_count) / write_unit) + 7U) / 8U) > ecc_bytes)) {
+        return false;
+    }
+    (void)memset(rf, 0, sizeof(*rf));
+    rf->mem = mem;
+    rf->ecc_bad = ecc_bad;
+    start(rf, flash, page_size, page_count, write_unit);
     return true;
 }
 
@@ -183,4 +275,27 @@ void hdc_ram_flash_cut_after(hdc_ram_flash *rf, int32_t n, bool tear)
     rf->powered = true;
     rf->ops_left = (n < 0) ? -1 : n;
     rf->tear = tear;
+}
+
+void hdc_ram_flash_set_ecc(hdc_ram_flash *rf, bool on)
+{
+    if (rf != NULL) {
+        rf->ecc = on;
+    }
+}
+
+void hdc_ram_flash_clear_ecc(hdc_ram_flash *rf)
+{
+    if ((rf != NULL) && (rf->ecc_bad != NULL) && (rf->write_unit != 0U)) {
+        (void)memset(rf->ecc_bad, 0, ((rf->size / rf->write_unit) + 7U) / 8U);
+    }
+}
+
+void hdc_ram_flash_watch(hdc_ram_flash *rf, uint32_t offset, uint32_t len)
+{
+    if (rf != NULL) {
+        rf->watch_offset = offset;
+        rf->watch_len = len;
+        rf->watch_hits = 0U;
+    }
 }

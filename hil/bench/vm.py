@@ -46,9 +46,12 @@ def check() -> tuple[str, str]:
 
 
 def run_in_vm(command: str, *, channel: str = "vcan0", memory: str = "2G", cpus: int = 2) -> int:
-    """Boot, create `channel`, run `command` from the repository root; return its exit code."""
+    """Boot, load vcan (and can-isotp), create `channel`, run `command` from the repository
+    root; return its exit code."""
     vng, kernel = check()
-    inner = (f"modprobe vcan && ip link add dev {channel} type vcan && "
+    # can-isotp: the kernel's ISO-TP, the cross-check of the drive's own framing (issue 16)
+    inner = (f"modprobe vcan && {{ modprobe can-isotp || echo 'hil.bench.vm: no can-isotp "
+             f"module in this kernel'; }} && ip link add dev {channel} type vcan && "
              f"ip link set up {channel} && cd {shlex.quote(str(REPO))} && {command}")
     env_path = f"{Path(sys.executable).parent}:/usr/sbin:/usr/bin:/sbin:/bin"
     argv = [vng, "-r", kernel, "--disable-kvm", "--force-9p", "--memory", memory,

@@ -13,7 +13,8 @@ from .call_graph import call_edges, cycles
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
 INCLUDES = ["-I" + str(FIRMWARE / d) for d in ("core/include", "protocol", "protocol/generated", "drive",
-                                                 "drive/generated", "store")]
+                                                 "drive/generated", "store", "boot")] + [
+    "-I" + str(REPO / "third_party" / "libsodium" / "include" / "sodium")]   # sodium_glue.c
 PORTABLE = sorted(
     p for p in FIRMWARE.rglob("*.c")
     if "ports" not in p.relative_to(FIRMWARE).parts

@@ -15,7 +15,8 @@ REPO = Path(__file__).resolve().parents[2]
 FUZZ_MK = "firmware/fuzz/fuzz.mk"
 SEEDS = REPO / "firmware" / "fuzz" / "corpus"
 # -max_len as run_fuzzers.py gives each harness
-MAX_LEN = {"drive_rx": 1024, "param_service": 512, "param_store": 2048, "unpack": 16}
+MAX_LEN = {"drive_rx": 1024, "param_service": 512, "param_store": 2048, "unpack": 16,
+           "uds_server": 4096}
 
 
 def toolchain_missing() -> str | None:
@@ -44,11 +45,13 @@ def libfuzzer_missing(tmp: Path) -> str | None:
 @dataclass(frozen=True)
 class Build:
     """A FUZZ_BUILD directory; objects in a shared FUZZ_OBJ so a planted build compiles only
-    its patched files."""
+    its patched files. lib_srcs: the drive's library (FUZZ_LIB_SRCS), boot_srcs: the
+    bootloader core that fuzz_uds_server links (FUZZ_BOOT_SRCS)."""
 
     build: Path
     obj: Path
     lib_srcs: tuple[str, ...]
+    boot_srcs: tuple[str, ...] = ()
 
     def binary(self, harness: str) -> Path:
         return self.build / f"fuzz_{harness}"
@@ -61,16 +64,25 @@ def _make(args: list[str], **vars: str) -> None:
         raise AssertionError(f"{' '.join(cmd)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
 
 
-def lib_srcs() -> tuple[str, ...]:
-    out = subprocess.run(["make", "-s", "-f", FUZZ_MK, "fuzz-lib-srcs"], cwd=REPO, check=True,
+def _srcs(target: str) -> tuple[str, ...]:
+    out = subprocess.run(["make", "-s", "-f", FUZZ_MK, target], cwd=REPO, check=True,
                          capture_output=True, text=True).stdout
     return tuple(out.split())
 
 
-def build(where: Path, obj: Path, harnesses: list[str], srcs: tuple[str, ...]) -> Build:
-    b = Build(where, obj, srcs)
+def lib_srcs() -> tuple[str, ...]:
+    return _srcs("fuzz-lib-srcs")
+
+
+def boot_srcs() -> tuple[str, ...]:
+    return _srcs("fuzz-boot-srcs")
+
+
+def build(where: Path, obj: Path, harnesses: list[str], srcs: tuple[str, ...],
+          boot: tuple[str, ...] | None = None) -> Build:
+    b = Build(where, obj, srcs, boot_srcs() if boot is None else boot)
     _make([str(b.binary(h)) for h in harnesses], FUZZ_BUILD=str(where), FUZZ_OBJ=str(obj),
-          FUZZ_LIB_SRCS=" ".join(srcs))
+          FUZZ_LIB_SRCS=" ".join(b.lib_srcs), FUZZ_BOOT_SRCS=" ".join(b.boot_srcs))
     return b
 
 
@@ -86,12 +98,14 @@ def plant(bug: PlantedBug, tmp: Path, base: Build) -> Build:
     src_dir = tmp / "src"
     src_dir.mkdir(parents=True, exist_ok=True)
     srcs = list(base.lib_srcs)
+    boot = list(base.boot_srcs)
     for path, text in patched.items():
         # a name of its own: objects are named by file name in the shared FUZZ_OBJ
         copy = src_dir / f"planted_{bug.name}__{Path(path).name}"
         copy.write_text(text)
-        srcs[srcs.index(path)] = str(copy)
-    return build(tmp / "build", base.obj, [bug.harness], tuple(srcs))
+        listed = srcs if path in srcs else boot
+        listed[listed.index(path)] = str(copy)
+    return build(tmp / "build", base.obj, [bug.harness], tuple(srcs), tuple(boot))
 
 
 @dataclass(frozen=True)

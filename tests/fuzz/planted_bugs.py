@@ -24,7 +24,9 @@ class PlantedBug:
     # libFuzzer -runs within which it is found from an empty corpus (the search reaches it,
     # not only a seed): 3-7x what it took when written, with fuzz_build.fuzz's repeatable
     # runs (torque_clamp 77,872, replayed_command 6,356, estop_needs_crc 15,
-    # disarm_lifts_estop 51, unvalidated_write 31, store_ignores_crc 10,114, unpack_sign 2,934)
+    # disarm_lifts_estop 51, unvalidated_write 31, store_ignores_crc 10,114, unpack_sign 2,934;
+    # the bootloader's, about: install_skips_hash 18,400, signature_ignored 26,300,
+    # erase_outside_target 6,900, padding_zero 12, no_repeated_0x78 8,600)
     runs_from_nothing: int
 
 
@@ -111,4 +113,46 @@ BUGS = (
                "dst_p->fx = (int32_t)fx;",
                "dst_p->fx = (int32_t)(fx & 0x00ffffffu);"),),
         ("force_meas: an unpacked signal is outside its bit width",), 20_000),
+    # issue 16, the bootloader (fuzz_uds_server): RequestTransferExit commits without
+    # comparing the read-back hash
+    PlantedBug(
+        "install_skips_hash", "uds_server",
+        (Patch("firmware/boot/boot_update.c",
+               "    if (!hdc_boot_digest_equal(digest, u->header.payload_sha256, "
+               "(uint32_t)HDC_BOOT_SHA256_BYTES)) {\n        return refuse(u, HDC_BOOT_R_HASH,",
+               "    if (!hdc_boot_digest_equal(digest, digest, "
+               "(uint32_t)HDC_BOOT_SHA256_BYTES)) {\n        return refuse(u, HDC_BOOT_R_HASH,"),),
+        ("the server installed an image whose payload hash does not verify",), 100_000),
+    # a failed Ed25519 check is taken as good (a copy-paste slip in the reason)
+    PlantedBug(
+        "signature_ignored", "uds_server",
+        (Patch("firmware/boot/boot_image.c",
+               "        r = HDC_BOOT_R_SIGNATURE;",
+               "        r = HDC_BOOT_OK;"),),
+        ("the server installed an image whose signature does not verify",), 150_000),
+    # the erase takes any slot of the map, and the slot writer's page erase no longer checks
+    # that its page lies in the slot: the protected image goes
+    PlantedBug(
+        "erase_outside_target", "uds_server",
+        (Patch("firmware/boot/boot_update.c",
+               "if (hdc_boot_map_slot_of(address, size) != u->target) {",
+               "if (hdc_boot_map_slot_of(address, size) == HDC_BOOT_SLOT_NONE) {"),
+         Patch("firmware/boot/boot_slots.c",
+               "if (!is_open(w) || !in_slot(rel, 1U)) {",
+               "if (!is_open(w)) {")),
+        ("the server erased a page outside the target slot",), 40_000),
+    # ISO-TP pads with zeros (no CAN stuff-bit saving, and the kernel's CHK_PAD_DATA refuses it)
+    PlantedBug(
+        "padding_zero", "uds_server",
+        (Patch("firmware/boot/isotp.c",
+               "(void)memset(out->data, (int)tp->cfg.padding, sizeof out->data);",
+               "(void)memset(out->data, 0, sizeof out->data);"),),
+        ("a frame from the server is not padded with 0xAA",), 2_000),
+    # the 0x78 is sent once and never again: a long erase outlasts the tester's P2*
+    PlantedBug(
+        "no_repeated_0x78", "uds_server",
+        (Patch("firmware/boot/uds_server.c",
+               "((uint32_t)(now_ms - srv->pending_78_ms) >= ((uint32_t)srv->cfg.p2_star_ms / 2U))",
+               "((uint32_t)(now_ms - srv->pending_78_ms) >= 0xFFFFFFFFUL)"),),
+        ("no answer within P2* after a 0x78 (responsePending)",), 50_000),
 )

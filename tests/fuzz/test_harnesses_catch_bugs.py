@@ -18,7 +18,7 @@ import pytest
 from . import fuzz_build
 from .planted_bugs import BUGS, SEED_RUNS, PlantedBug
 
-HARNESSES = ["drive_rx", "param_service", "param_store", "unpack"]
+HARNESSES = ["drive_rx", "param_service", "param_store", "unpack", "uds_server"]
 
 
 @pytest.fixture(scope="module")

@@ -262,6 +262,7 @@ def test_the_gate_fails_on_a_planted_violation_and_names_it(
     root = tmp_path / "tree"
     shutil.copytree(REPO / "firmware", root / "firmware",
                     ignore=shutil.ignore_patterns("fuzz", "__pycache__", "*.o"))
+    shutil.copytree(REPO / "third_party", root / "third_party")   # libsodium's headers (boot)
     build_dir = tmp_path / "cppcheck-build"
     cache = REPO / "build" / "misra"
     if cache.is_dir():       # `make misra` ran here: start from its per-file results

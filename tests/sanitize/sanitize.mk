@@ -73,8 +73,8 @@ $(SAN_BUILD)/hdc_f64.cdef: $(FW_HDRS) firmware/ports/linux/flash_file.h | $(SAN_
 
 $(SAN_BUILD)/hdc-drive: $(LINUX_SRCS) $(LIB_SRCS) $(FW_HDRS) $(wildcard firmware/ports/linux/*.h) $(SAN_MK) \
                        | $(SAN_BUILD)
-	$(SAN_CC) $(WARN) $(FPFLAGS) $(SAN_FLAGS) $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) \
-	    $(LIB_SRCS) -o $@ -lm
+	$(SAN_CC) $(WARN) $(FPFLAGS) $(SAN_FLAGS) $(DRIVE_BOOT_CFLAGS) $(INCLUDES) -Ifirmware/ports/linux $(LINUX_SRCS) \
+	    $(LIB_SRCS) $(DRIVE_BOOT_INPUTS) -o $@ $(DRIVE_BOOT_LDFLAGS) -lm
 
 test-sanitize: sanitize-native venv
 	@test -f "$(SAN_LIBASAN)" || { echo "test-sanitize: $(SAN_CC) has no libasan.so (apt-get install gcc)"; exit 1; }

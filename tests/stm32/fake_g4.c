@@ -15,6 +15,7 @@
 #include "fdcan.h"
 #include "g4_flash.h"
 #include "g4_mmio.h"
+#include "g4_regs.h"
 #include "wwdg.h"
 
 #define LOG_MAX 512U
@@ -484,13 +485,41 @@ uint32_t h_can_stat(const char *name)
 }
 
 /* ======================================================================================
- * Flash interface and the store region (8 KiB at flash offset 0x7E000) */
-#define FL_REGION_OFFSET 0x7E000UL
-#define FL_REGION_WORDS (0x2000U / 4U)
-enum { F_ACR = 0x00, F_KEYR = 0x08, F_SR = 0x10, F_CR = 0x14, F_OPTR = 0x20 };
+ * Flash interface and the whole 512 KiB array (RM0440 chapter 3), with write protection, an
+ * ECC model and power cuts.
+ *
+ * The array is flash_words[]: offset 0 is 0x08000000. Pages are 2 KiB (DBANK = 1: bank 1
+ * pages 0-127, bank 2 pages 128-255 as global numbers) or 4 KiB (DBANK = 0). Every page starts
+ * "not erased" (0x5A bytes) unless a test writes it.
+ * - Guard: erases and programs outside [guard_lo, guard_hi) are counted (erase_outside,
+ *   program_outside) and not done: a test names what the code under test may write (the
+ *   store's 8 KiB by default) and any other write is a finding.
+ * - WRP: a protected page refuses erase and program with WRPERR (RM0440 3.5.2, set here per
+ *   page instead of by option-byte ranges).
+ * - ECC: each double word has a "torn" flag (data and ECC disagree), left by a power cut
+ *   during its program or its page's erase. The ECC-safe load (hdc_g4_ecc_load, below)
+ *   raises the "NMI" for it: FLASH_ECCR gets ECCD, BK_ECC and ADDR_ECC as the part sets them,
+ *   and the port's handler (hdc_g4_flash_ecc_nmi) decides on a stacked frame. A plain bus read
+ *   of a torn double word is counted as an unhandled NMI (the part would hang).
+ * - Power cut: after `cut_after` operations (page erases, double-word programs) the next one
+ *   is cut, half done if `tear` (erase: the page's first half erased, the second half torn;
+ *   program: the low word programmed, the double word torn) or not at all; from then the
+ *   part is dead: nothing reaches the array, every operation fails with OPERR. A test then
+ *   "powers on" again (fake_flash_power_on) on the array as the cut left it.
+ * - Log: every operation that reached the array, in order (kind, offset, CR of an erase). */
+#define FL_WORDS (0x80000U / 4U)
+#define FL_STORE_OFFSET 0x7E000UL
+#define FL_LOG_MAX 16384U
+#define FL_BANK_BYTES 0x40000UL
+enum { F_ACR = 0x00, F_KEYR = 0x08, F_SR = 0x10, F_CR = 0x14, F_ECCR = 0x18, F_OPTR = 0x20 };
+enum { OP_ERASE = 1, OP_PROGRAM = 2 };
+/* where the fake's "ECC-safe load" is, for the stacked PC of its NMI (any two values) */
+#define FAKE_LOAD_PC 0x08001000UL
+#define FAKE_LOAD_END 0x08001006UL
 
 static hdc_g4_flash_regs flash_token;
-static uint32_t flash_region_words[FL_REGION_WORDS];
+static uint32_t flash_words[FL_WORDS];
+static uint8_t flash_torn[FL_WORDS / 2U];
 
 static struct {
     uint32_t reg[0x40 / 4];
@@ -500,38 +529,138 @@ static struct {
     int locked_out, latch_valid, stuck;
     uint32_t latch_word, latch_value, busy_reads, busy_left;
     uint32_t erases, programs, pgserr, pgaerr, progerr, wrperr, bad_access, erase_outside,
-        cache_resets, cache_reset_misuse, key_errors, writes_while_locked, writes_while_busy,
-        unlocks, relocks;
+        program_outside, cache_resets, cache_reset_misuse, key_errors, writes_while_locked,
+        writes_while_busy, unlocks, relocks;
     uint32_t erase_us, program_us; /* time an erase / a double word takes (0: none) */
+    uint32_t guard_lo, guard_hi;
+    uint32_t ops, cut_after, dead, after_cut, torn_ops;
+    int cut_armed, cut_tear;
+    uint32_t ecc_loads, ecc_nmis, fatal_nmis, unsafe_reads;
+    uint32_t log_len, log_kind[FL_LOG_MAX], log_off[FL_LOG_MAX], log_cr[FL_LOG_MAX];
 } fl;
+
+static void fl_set_geometry(int dual_bank)
+{
+    fl.dual_bank = dual_bank;
+    fl.reg[REG(F_OPTR)] = 0xFFEFF8AAUL & ~HDC_FLASH_OPTR_DBANK;
+    if (dual_bank) {
+        fl.reg[REG(F_OPTR)] |= HDC_FLASH_OPTR_DBANK;
+    }
+}
+
+/* The registers after a reset of the part; the array, WRP and geometry stay. */
+static void fl_registers_at_reset(void)
+{
+    memset(fl.reg, 0, sizeof fl.reg);
+    fl.reg[REG(F_ACR)] = 0x00000600UL | HDC_FLASH_ACR_PRFTEN | 4U; /* caches on, 4 WS */
+    fl.reg[REG(F_CR)] = HDC_FLASH_CR_LOCK | (1UL << 30);            /* LOCK, OPTLOCK */
+    fl_set_geometry(fl.dual_bank);
+    fl.key_state = 0U;
+    fl.locked_out = 0;
+    fl.latch_valid = 0;
+    fl.busy_left = 0U;
+}
 
 void fake_flash_reset(int dual_bank)
 {
     memset(&fl, 0, sizeof fl);
-    memset(flash_region_words, 0x5A, sizeof flash_region_words); /* not erased */
+    memset(flash_words, 0x5A, sizeof flash_words); /* not erased */
+    memset(flash_torn, 0, sizeof flash_torn);
     fl.dual_bank = dual_bank;
-    fl.reg[REG(F_ACR)] = 0x00000600UL | HDC_FLASH_ACR_PRFTEN | 4U; /* caches on, 4 WS */
-    fl.reg[REG(F_CR)] = HDC_FLASH_CR_LOCK | (1UL << 30);            /* LOCK, OPTLOCK */
-    fl.reg[REG(F_OPTR)] = 0xFFEFF8AAUL & ~(dual_bank ? 0U : HDC_FLASH_OPTR_DBANK);
-    if (dual_bank) {
-        fl.reg[REG(F_OPTR)] |= HDC_FLASH_OPTR_DBANK;
-    }
+    fl_registers_at_reset();
     fl.busy_reads = 3U;
+    fl.guard_lo = FL_STORE_OFFSET;
+    fl.guard_hi = 0x80000UL;
+}
+
+/* Power back: the array as the cut left it, the registers at reset; a cut armed but not
+ * yet reached stays armed (it may be meant for this power-on's own writes). */
+void fake_flash_power_on(void)
+{
+    fl_registers_at_reset();
+    fl.dead = 0U;
+    fl.stuck = 0;
 }
 
 uint8_t fake_flash_byte(uint32_t offset)
 {
-    offset %= FL_REGION_WORDS * 4U;
-    return (uint8_t)(flash_region_words[offset / 4U] >> (8U * (offset % 4U)));
+    return fake_flash_abs_byte(FL_STORE_OFFSET + (offset % 0x2000U));
 }
 
 void fake_flash_set_byte(uint32_t offset, uint8_t value)
 {
+    fake_flash_set_abs_byte(FL_STORE_OFFSET + (offset % 0x2000U), value);
+}
+
+uint8_t fake_flash_abs_byte(uint32_t offset)
+{
+    offset %= FL_WORDS * 4U;
+    return (uint8_t)(flash_words[offset / 4U] >> (8U * (offset % 4U)));
+}
+
+void fake_flash_set_abs_byte(uint32_t offset, uint8_t value)
+{
     uint32_t *w;
-    offset %= FL_REGION_WORDS * 4U;
-    w = &flash_region_words[offset / 4U];
+    offset %= FL_WORDS * 4U;
+    w = &flash_words[offset / 4U];
     *w = (*w & ~(0xFFUL << (8U * (offset % 4U)))) | ((uint32_t)value << (8U * (offset % 4U)));
 }
+
+void fake_flash_write(uint32_t offset, const uint8_t *data, uint32_t len)
+{
+    uint32_t i;
+    for (i = 0U; i < len && offset + i < FL_WORDS * 4U; ++i) {
+        fake_flash_set_abs_byte(offset + i, data[i]);
+        flash_torn[(offset + i) / 8U] = 0U;
+    }
+}
+
+void fake_flash_read(uint32_t offset, uint8_t *out, uint32_t len)
+{
+    uint32_t i;
+    for (i = 0U; i < len; ++i) {
+        out[i] = fake_flash_abs_byte(offset + i);
+    }
+}
+
+static uint32_t snap_words[FL_WORDS];
+static uint8_t snap_torn[FL_WORDS / 2U];
+
+void fake_flash_snapshot(void)
+{
+    memcpy(snap_words, flash_words, sizeof flash_words);
+    memcpy(snap_torn, flash_torn, sizeof flash_torn);
+}
+
+void fake_flash_restore(void)
+{
+    const int dual = fl.dual_bank;
+    const uint32_t lo = fl.guard_lo, hi = fl.guard_hi, busy = fl.busy_reads;
+    memcpy(flash_words, snap_words, sizeof flash_words);
+    memcpy(flash_torn, snap_torn, sizeof flash_torn);
+    memset(&fl, 0, sizeof fl);
+    fl.dual_bank = dual;
+    fl_registers_at_reset();
+    fl.guard_lo = lo;
+    fl.guard_hi = hi;
+    fl.busy_reads = busy;
+}
+
+void fake_flash_set_torn(uint32_t offset, int torn) { flash_torn[(offset % (FL_WORDS * 4U)) / 8U] = torn ? 1U : 0U; }
+int fake_flash_torn(uint32_t offset) { return flash_torn[(offset % (FL_WORDS * 4U)) / 8U]; }
+void fake_flash_set_guard(uint32_t lo, uint32_t hi) { fl.guard_lo = lo; fl.guard_hi = hi; }
+void fake_flash_cut_after(uint32_t ops, int tear)
+{
+    fl.ops = 0U;
+    fl.cut_after = ops;
+    fl.cut_tear = tear;
+    fl.cut_armed = 1;
+}
+uint32_t fake_flash_log_len(void) { return fl.log_len; }
+uint32_t fake_flash_log_kind(uint32_t i) { return i < fl.log_len ? fl.log_kind[i] : 0U; }
+uint32_t fake_flash_log_offset(uint32_t i) { return i < fl.log_len ? fl.log_off[i] : 0xFFFFFFFFUL; }
+uint32_t fake_flash_log_cr(uint32_t i) { return i < fl.log_len ? fl.log_cr[i] : 0U; }
+void fake_flash_clear_log(void) { fl.log_len = 0U; }
 
 void fake_flash_protect_page(uint32_t global_page) { fl.wrp[global_page % 256U] = 1U; }
 void fake_flash_set_op_time_us(uint32_t erase_us, uint32_t program_us)
@@ -548,15 +677,52 @@ static uint32_t fl_page_size(void) { return fl.dual_bank ? 2048U : 4096U; }
 
 static uint32_t fl_global_page_of_word(uint32_t word)
 {
-    return (FL_REGION_OFFSET + word * 4U) / fl_page_size();
+    return (word * 4U) / fl_page_size();
 }
 
 static int fl_busy(void) { return fl.stuck || fl.busy_left > 0U; }
 
+static void fl_log(uint32_t kind, uint32_t offset, uint32_t cr)
+{
+    if (fl.log_len < FL_LOG_MAX) {
+        fl.log_kind[fl.log_len] = kind;
+        fl.log_off[fl.log_len] = offset;
+        fl.log_cr[fl.log_len] = cr;
+        fl.log_len++;
+    }
+}
+
+/* An operation is about to reach the array: 0 do it, 1 tear it (and die), 2 drop it (dead). */
+static int fl_power(void)
+{
+    if (fl.dead) {
+        fl.after_cut++;
+        return 2;
+    }
+    if (fl.cut_armed && fl.ops >= fl.cut_after) {
+        fl.dead = 1U;
+        fl.cut_armed = 0;
+        if (fl.cut_tear) {
+            fl.torn_ops++;
+            return 1;
+        }
+        fl.after_cut++;
+        return 2;
+    }
+    fl.ops++;
+    return 0;
+}
+
+static int fl_guarded(uint32_t offset, uint32_t len)
+{
+    return offset >= fl.guard_lo && offset + len <= fl.guard_hi;
+}
+
 static void fl_start(uint32_t cr)
 {
     const uint32_t errors = fl.reg[REG(F_SR)] & HDC_FLASH_SR_ERRORS;
-    uint32_t page, first, w;
+    uint32_t page, first, w, half;
+    int power;
     if (errors != 0U || (cr & HDC_FLASH_CR_PG) != 0U || (cr & HDC_FLASH_CR_PER) == 0U) {
         fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGSERR;
         fl.pgserr++;
@@ -572,12 +738,24 @@ static void fl_start(uint32_t cr)
         return;
     }
     first = page * fl_page_size();
-    if (first < FL_REGION_OFFSET || first + fl_page_size() > FL_REGION_OFFSET + FL_REGION_WORDS * 4U) {
-        fl.erase_outside++; /* would have erased code */
+    if (!fl_guarded(first, fl_page_size())) {
+        fl.erase_outside++; /* would have erased what the test said must stay */
         return;
     }
+    power = fl_power();
+    if (power == 2) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_OPERR;
+        return;
+    }
+    fl_log(OP_ERASE, first, cr);
+    half = (power == 1) ? fl_page_size() / 8U : fl_page_size() / 4U; /* words erased */
     for (w = 0U; w < fl_page_size() / 4U; ++w) {
-        flash_region_words[(first - FL_REGION_OFFSET) / 4U + w] = 0xFFFFFFFFUL;
+        if (w < half) {
+            flash_words[first / 4U + w] = 0xFFFFFFFFUL;
+            flash_torn[(first / 4U + w) / 2U] = 0U;
+        } else {
+            flash_torn[(first / 4U + w) / 2U] = 1U; /* the cut caught these cells mid-erase */
+        }
     }
     fl.erases++;
     fl.busy_left = fl.busy_reads;
@@ -604,6 +782,10 @@ static void fl_write_reg(uint32_t off, uint32_t v)
         break;
     case F_SR:
         *r &= ~(v & (HDC_FLASH_SR_ERRORS | HDC_FLASH_SR_EOP));
+        break;
+    case F_ECCR: /* ECCD, ECCC: write 1 to clear; ECCCIE: read/write; the rest read-only */
+        *r = (*r & ~(v & (HDC_FLASH_ECCR_ECCD | HDC_FLASH_ECCR_ECCC)) & ~HDC_FLASH_ECCR_ECCCIE) |
+             (v & HDC_FLASH_ECCR_ECCCIE);
         break;
     case F_CR:
         if ((*r & HDC_FLASH_CR_LOCK) != 0U) {
@@ -656,6 +838,7 @@ static void fl_write_mem(uint32_t word, uint32_t v)
 {
     const uint32_t cr = fl.reg[REG(F_CR)];
     uint32_t d;
+    int power;
     if ((cr & HDC_FLASH_CR_PG) == 0U || (cr & HDC_FLASH_CR_LOCK) != 0U ||
         (fl.reg[REG(F_SR)] & HDC_FLASH_SR_ERRORS) != 0U) {
         fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PGSERR; /* a write without PG (RM0440 3.7.5) */
@@ -689,17 +872,91 @@ static void fl_write_mem(uint32_t word, uint32_t v)
         fl.wrperr++;
         return;
     }
-    if ((flash_region_words[d] != 0xFFFFFFFFUL || flash_region_words[d + 1U] != 0xFFFFFFFFUL) &&
-        !(fl.latch_value == 0U && v == 0U)) {
+    if (!fl_guarded(d * 4U, 8U)) {
+        fl.program_outside++;
+        return;
+    }
+    if ((flash_words[d] != 0xFFFFFFFFUL || flash_words[d + 1U] != 0xFFFFFFFFUL ||
+         flash_torn[d / 2U] != 0U) && !(fl.latch_value == 0U && v == 0U)) {
         fl.reg[REG(F_SR)] |= HDC_FLASH_SR_PROGERR; /* RM0440 3.7.5 PROGERR */
         fl.progerr++;
         return;
     }
-    flash_region_words[d] &= fl.latch_value;
-    flash_region_words[d + 1U] &= v;
+    power = fl_power();
+    if (power == 2) {
+        fl.reg[REG(F_SR)] |= HDC_FLASH_SR_OPERR;
+        return;
+    }
+    fl_log(OP_PROGRAM, d * 4U, 0U);
+    flash_words[d] &= fl.latch_value;
+    if (power == 1) {
+        flash_torn[d / 2U] = 1U; /* the second word never made it; ECC disagrees */
+    } else {
+        flash_words[d + 1U] &= v;
+    }
     fl.programs++;
     fl.busy_left = fl.busy_reads;
     fake_clock_advance_us(fl.program_us);
+}
+
+/* A plain read of the array (not the ECC-safe load): a torn double word is an NMI nobody
+ * handles on the part. */
+static uint32_t fl_read_mem(uint32_t word)
+{
+    if (flash_torn[word / 2U] != 0U) {
+        fl.unsafe_reads++;
+        fl.fatal_nmis++;
+    }
+    return flash_words[word];
+}
+
+/* The port's ECC-safe load, played by the fake: the word, or the NMI of a torn double word
+ * delivered to the port's handler on a stacked frame. */
+uint64_t hdc_g4_ecc_load(const volatile uint32_t *addr)
+{
+    const uintptr_t a = (uintptr_t)addr;
+    const uintptr_t base = (uintptr_t)flash_words;
+    uint32_t off, eccr, frame[8];
+    fl.ecc_loads++;
+    if (a < base || a >= base + sizeof flash_words || ((a - base) % 4U) != 0U) {
+        fl.bad_access++;
+        return 0xFFFFFFFFULL;
+    }
+    off = (uint32_t)(a - base);
+    if (flash_torn[off / 8U] == 0U) {
+        return flash_words[off / 4U];
+    }
+    fl.ecc_nmis++;
+    /* RM0440 3.3.9: ECCD, the bank and the double word's byte offset within it */
+    eccr = HDC_FLASH_ECCR_ECCD | (fl.reg[REG(F_ECCR)] & HDC_FLASH_ECCR_ECCCIE);
+    if (fl.dual_bank && off >= FL_BANK_BYTES) {
+        eccr |= HDC_FLASH_ECCR_BK_ECC | ((off - FL_BANK_BYTES) & ~7UL & HDC_FLASH_ECCR_ADDR_MASK);
+    } else {
+        eccr |= (off & ~7UL) & HDC_FLASH_ECCR_ADDR_MASK;
+    }
+    fl.reg[REG(F_ECCR)] = eccr;
+    frame[0] = (uint32_t)a;          /* r0: the address (truncated: only its register slot) */
+    frame[1] = 0U;                   /* r1: the routine's "no error" */
+    frame[2] = frame[3] = frame[4] = frame[5] = 0U;
+    frame[6] = FAKE_LOAD_PC + 2U;    /* after the ldr: the dsb */
+    frame[7] = 0x01000000UL;         /* xPSR: Thumb */
+    if (!hdc_g4_flash_ecc_nmi(&flash_token, frame, FAKE_LOAD_PC, FAKE_LOAD_END)) {
+        fl.fatal_nmis++;             /* the part would stop here for good */
+        return flash_words[off / 4U];
+    }
+    return (uint64_t)frame[0] | ((uint64_t)frame[1] << 32);
+}
+
+/* The NMI handler's decision on a frame the test makes (every case it must refuse). */
+int h_ecc_nmi(uint32_t eccr, uint32_t pc, uint32_t *frame_out)
+{
+    uint32_t frame[8] = {0x1234U, 0U, 0U, 0U, 0U, 0U, 0U, 0x01000000UL};
+    int handled;
+    frame[6] = pc;
+    fl.reg[REG(F_ECCR)] = eccr;
+    handled = hdc_g4_flash_ecc_nmi(&flash_token, frame, FAKE_LOAD_PC, FAKE_LOAD_END) ? 1 : 0;
+    memcpy(frame_out, frame, sizeof frame);
+    return handled;
 }
 
 uint32_t fake_flash_stat(const char *name)
@@ -708,10 +965,14 @@ uint32_t fake_flash_stat(const char *name)
         {"erases", &fl.erases}, {"programs", &fl.programs}, {"pgserr", &fl.pgserr},
         {"pgaerr", &fl.pgaerr}, {"progerr", &fl.progerr}, {"wrperr", &fl.wrperr},
         {"bad_access", &fl.bad_access}, {"erase_outside", &fl.erase_outside},
+        {"program_outside", &fl.program_outside},
         {"cache_resets", &fl.cache_resets}, {"cache_reset_misuse", &fl.cache_reset_misuse},
         {"key_errors", &fl.key_errors}, {"writes_while_locked", &fl.writes_while_locked},
         {"writes_while_busy", &fl.writes_while_busy}, {"unlocks", &fl.unlocks},
-        {"relocks", &fl.relocks}};
+        {"relocks", &fl.relocks}, {"ops", &fl.ops}, {"dead", &fl.dead},
+        {"after_cut", &fl.after_cut}, {"torn_ops", &fl.torn_ops}, {"ecc_loads", &fl.ecc_loads},
+        {"ecc_nmis", &fl.ecc_nmis}, {"fatal_nmis", &fl.fatal_nmis},
+        {"unsafe_reads", &fl.unsafe_reads}};
     size_t i;
     for (i = 0U; i < sizeof table / sizeof table[0]; ++i) {
         if (strcmp(name, table[i].name) == 0) {
@@ -728,12 +989,28 @@ static hdc_flash medium;
 int h_flash_open(uint32_t region_offset, uint32_t region_size, uint32_t poll_limit,
                  uint32_t *page_size, uint32_t *page_count, uint32_t *write_unit)
 {
-    const int st = hdc_g4_flash_open(&flash_state, &flash_token, flash_region_words, region_offset,
-                                     region_size, poll_limit, &medium);
+    const int st = hdc_g4_flash_open(&flash_state, &flash_token,
+                                     &flash_words[(region_offset % (FL_WORDS * 4U)) / 4U],
+                                     region_offset, region_size, poll_limit, &medium);
     if (st == HDC_FLASH_OK) {
         *page_size = medium.page_size;
         *page_count = medium.page_count;
         *write_unit = medium.write_unit;
+    }
+    return st;
+}
+
+int h_flash_open_window(uint32_t region_offset, uint32_t region_size, uint32_t write_offset,
+                        uint32_t write_size, uint32_t poll_limit, uint32_t *page_size,
+                        uint32_t *page_count)
+{
+    const int st = hdc_g4_flash_open_window(&flash_state, &flash_token,
+                                            &flash_words[(region_offset % (FL_WORDS * 4U)) / 4U],
+                                            region_offset, region_size, write_offset, write_size,
+                                            poll_limit, &medium);
+    if (st == HDC_FLASH_OK) {
+        *page_size = medium.page_size;
+        *page_count = medium.page_count;
     }
     return st;
 }
@@ -751,10 +1028,15 @@ int h_flash_program(uint32_t offset, const uint8_t *src, uint32_t len)
 }
 
 uint32_t h_flash_last_error_flags(void) { return flash_state.last_error_flags; }
-hdc_g4_flash_regs *h_flash_regs_token(void); /* for port_harness.c */
+uint32_t h_flash_ecc_errors(void) { return flash_state.ecc_errors; }
+hdc_g4_flash_regs *h_flash_regs_token(void); /* for the harnesses */
 volatile uint32_t *h_flash_region(void);
+volatile uint32_t *h_flash_array(void);
+const hdc_flash *h_flash_medium(void);
 hdc_g4_flash_regs *h_flash_regs_token(void) { return &flash_token; }
-volatile uint32_t *h_flash_region(void) { return flash_region_words; }
+volatile uint32_t *h_flash_region(void) { return &flash_words[FL_STORE_OFFSET / 4U]; }
+volatile uint32_t *h_flash_array(void) { return flash_words; }
+const hdc_flash *h_flash_medium(void) { return &medium; }
 
 /* ======================================================================================
  * Time and the system window watchdog (RM0440 chapter 43)
@@ -1008,6 +1290,156 @@ uint32_t h_wd_stat(const char *name)
 }
 
 /* ======================================================================================
+ * RCC, PWR, TAMP (backup registers) and the RNG
+ *
+ * RCC and PWR are plain storage (the code under test sets and restores bus clocks and DBP;
+ * the tests read them back). TAMP's backup registers model what the mailbox relies on: they
+ * read 0 while the RTCAPB bus clock is off, refuse writes without PWR_CR1.DBP (counted), and
+ * keep their contents across every reset the harnesses play (fake_backup_power_loss clears
+ * them). The RNG gives a xorshift sequence one word per DRDY, with injectable faults: a
+ * seed error (SECS/SEIS until RNGEN is cycled), a clock error (CECS/CEIS), a stuck output,
+ * or no DRDY at all. */
+static hdc_g4_rcc_regs rcc_token;
+static hdc_g4_pwr_regs pwr_token;
+static hdc_g4_tamp_regs tamp_token;
+static hdc_g4_rng_regs rng_token;
+
+static struct {
+    uint32_t rcc[0x100 / 4];
+    uint32_t pwr[0x100 / 4];
+    uint32_t bkp[32];
+    uint32_t refused_writes, dead_reads;
+} bk;
+
+static struct {
+    uint32_t cr, sr, state, fault, words, restarts;
+} rn;
+
+void fake_backup_reset(void)
+{
+    memset(bk.rcc, 0, sizeof bk.rcc);
+    memset(bk.pwr, 0, sizeof bk.pwr);
+    bk.refused_writes = 0U;
+    bk.dead_reads = 0U;
+}
+
+void fake_backup_power_loss(void) { memset(bk.bkp, 0, sizeof bk.bkp); }
+uint32_t fake_backup_register(uint32_t i) { return bk.bkp[i % 32U]; }
+void fake_backup_set_register(uint32_t i, uint32_t v) { bk.bkp[i % 32U] = v; }
+uint32_t fake_rcc_peek(uint32_t offset) { return bk.rcc[(offset / 4U) % (0x100 / 4)]; }
+uint32_t fake_pwr_peek(uint32_t offset) { return bk.pwr[(offset / 4U) % (0x100 / 4)]; }
+
+uint32_t fake_backup_stat(const char *name)
+{
+    if (strcmp(name, "refused_writes") == 0) return bk.refused_writes;
+    if (strcmp(name, "dead_reads") == 0) return bk.dead_reads;
+    return 0xDEADBEEFUL;
+}
+
+static int tamp_clocked(void)
+{
+    return (bk.rcc[0x58 / 4] & HDC_RCC_APB1ENR1_RTCAPBEN) != 0U;
+}
+
+static uint32_t tamp_read(uint32_t off)
+{
+    if (off < 0x100U || off >= 0x180U) {
+        return 0U;
+    }
+    if (!tamp_clocked()) {
+        bk.dead_reads++;
+        return 0U;
+    }
+    return bk.bkp[(off - 0x100U) / 4U];
+}
+
+static void tamp_write(uint32_t off, uint32_t v)
+{
+    if (off < 0x100U || off >= 0x180U) {
+        return;
+    }
+    if (!tamp_clocked() || (bk.pwr[0] & HDC_PWR_CR1_DBP) == 0U) {
+        bk.refused_writes++; /* backup domain write-protected */
+        return;
+    }
+    bk.bkp[(off - 0x100U) / 4U] = v;
+}
+
+void fake_rng_reset(uint32_t seed, uint32_t fault)
+{
+    memset(&rn, 0, sizeof rn);
+    rn.state = seed != 0U ? seed : 0x9E3779B9UL;
+    rn.fault = fault;
+}
+
+uint32_t fake_rng_stat(const char *name)
+{
+    if (strcmp(name, "words") == 0) return rn.words;
+    if (strcmp(name, "restarts") == 0) return rn.restarts;
+    if (strcmp(name, "cr") == 0) return rn.cr;
+    return 0xDEADBEEFUL;
+}
+
+void fake_rng_set_fault(uint32_t fault) { rn.fault = fault; }
+
+static uint32_t rng_sr(void)
+{
+    uint32_t sr = rn.sr;
+    if ((rn.cr & HDC_RNG_CR_RNGEN) == 0U) {
+        return sr & (HDC_RNG_SR_CEIS | HDC_RNG_SR_SEIS);
+    }
+    switch (rn.fault) {
+    case 1: rn.sr |= HDC_RNG_SR_SEIS; return rn.sr | HDC_RNG_SR_SECS;  /* seed error */
+    case 2: rn.sr |= HDC_RNG_SR_CEIS; return rn.sr | HDC_RNG_SR_CECS;  /* clock error */
+    case 4: return sr;                                                 /* never ready */
+    default: return sr | HDC_RNG_SR_DRDY;
+    }
+}
+
+static uint32_t rng_read(uint32_t off)
+{
+    switch (off) {
+    case 0x00: return rn.cr;
+    case 0x04: return rng_sr();
+    case 0x08:
+        if ((rn.cr & HDC_RNG_CR_RNGEN) == 0U || rn.fault == 4U) {
+            return 0U;
+        }
+        rn.words++;
+        if (rn.fault == 3U) {
+            return 0x5EED5EEDUL; /* stuck */
+        }
+        rn.state ^= rn.state << 13;
+        rn.state ^= rn.state >> 17;
+        rn.state ^= rn.state << 5;
+        return rn.state;
+    default: return 0U;
+    }
+}
+
+static void rng_write(uint32_t off, uint32_t v)
+{
+    if (off == 0x00) {
+        if ((rn.cr & HDC_RNG_CR_RNGEN) != 0U && (v & HDC_RNG_CR_RNGEN) == 0U && rn.fault == 1U) {
+            rn.fault = 0U; /* RM0440: a seed error is cured by restarting the RNG */
+            rn.restarts++;
+        }
+        rn.cr = v;
+    } else if (off == 0x04) {
+        rn.sr &= v | ~(HDC_RNG_SR_CEIS | HDC_RNG_SR_SEIS); /* rc_w0 */
+    }
+}
+
+hdc_g4_rcc_regs *h_rcc_token(void);
+hdc_g4_pwr_regs *h_pwr_token(void);
+hdc_g4_tamp_regs *h_tamp_token(void);
+hdc_g4_rng_regs *h_rng_token(void);
+hdc_g4_rcc_regs *h_rcc_token(void) { return &rcc_token; }
+hdc_g4_pwr_regs *h_pwr_token(void) { return &pwr_token; }
+hdc_g4_tamp_regs *h_tamp_token(void) { return &tamp_token; }
+hdc_g4_rng_regs *h_rng_token(void) { return &rng_token; }
+
+/* ======================================================================================
  * The bus: every register access of the drivers */
 static int within(uintptr_t a, const void *base, size_t size, uint32_t *off)
 {
@@ -1029,11 +1461,23 @@ uint32_t hdc_g4_bus_read(const volatile uint32_t *reg)
     if (within(a, &flash_token, sizeof flash_token, &off)) {
         return fl_read_reg(off);
     }
-    if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
-        return flash_region_words[off / 4U];
+    if (within(a, flash_words, sizeof flash_words, &off)) {
+        return fl_read_mem(off / 4U);
     }
     if (within(a, &wwdg_token, sizeof wwdg_token, &off)) {
         return wd_read(off);
+    }
+    if (within(a, &rcc_token, sizeof rcc_token, &off)) {
+        return bk.rcc[off / 4U];
+    }
+    if (within(a, &pwr_token, sizeof pwr_token, &off)) {
+        return bk.pwr[off / 4U];
+    }
+    if (within(a, &tamp_token, sizeof tamp_token, &off)) {
+        return tamp_read(off);
+    }
+    if (within(a, &rng_token, sizeof rng_token, &off)) {
+        return rng_read(off);
     }
     can.bad_access++;
     fl.bad_access++;
@@ -1048,10 +1492,18 @@ void hdc_g4_bus_write(volatile uint32_t *reg, uint32_t value)
         can_write(off, value);
     } else if (within(a, &flash_token, sizeof flash_token, &off)) {
         fl_write_reg(off, value);
-    } else if (within(a, flash_region_words, sizeof flash_region_words, &off)) {
+    } else if (within(a, flash_words, sizeof flash_words, &off)) {
         fl_write_mem(off / 4U, value);
     } else if (within(a, &wwdg_token, sizeof wwdg_token, &off)) {
         wd_write(off, value);
+    } else if (within(a, &rcc_token, sizeof rcc_token, &off)) {
+        bk.rcc[off / 4U] = value;
+    } else if (within(a, &pwr_token, sizeof pwr_token, &off)) {
+        bk.pwr[off / 4U] = value;
+    } else if (within(a, &tamp_token, sizeof tamp_token, &off)) {
+        tamp_write(off, value);
+    } else if (within(a, &rng_token, sizeof rng_token, &off)) {
+        rng_write(off, value);
     } else {
         can.bad_access++;
         fl.bad_access++;

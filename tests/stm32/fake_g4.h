@@ -1,5 +1,6 @@
-/* Register-level fakes of the STM32G474's FDCAN1, flash interface and window watchdog, a
- * PCLK1 clock that drives the watchdog, and the harness
+/* Register-level fakes of the STM32G474's FDCAN1, flash interface (the whole array, WRP, ECC,
+ * power cuts), window watchdog, RCC/PWR/TAMP backup registers and RNG, a PCLK1 clock that
+ * drives the watchdog, and the harness
  * calls the Python tests make (through cffi). Built natively with gcc, together with the
  * port's fdcan.c and g4_flash.c compiled with HDC_G4_FAKE_BUS=1, so that every register
  * access of the drivers lands in hdc_g4_bus_read / hdc_g4_bus_write here.
@@ -41,24 +42,58 @@ uint32_t h_can_tx_free(void);
 void h_can_service(void);
 uint32_t h_can_stat(const char *name);
 
-/* ---- flash fake: the 8 KiB store region at 0x0807E000 and the FLASH registers ---- */
-void fake_flash_reset(int dual_bank);
-uint8_t fake_flash_byte(uint32_t offset);           /* offset within the region */
+/* ---- flash fake: the whole 512 KiB array and the FLASH registers (offsets from 0x08000000
+ * unless a name says "store": those are relative to the store at 0x7E000) ---- */
+void fake_flash_reset(int dual_bank);               /* power-on: every page 0x5A, guard = store */
+void fake_flash_power_on(void);                     /* after a cut: registers at reset, array kept */
+uint8_t fake_flash_byte(uint32_t offset);           /* store-relative */
 void fake_flash_set_byte(uint32_t offset, uint8_t value);
+uint8_t fake_flash_abs_byte(uint32_t offset);
+void fake_flash_set_abs_byte(uint32_t offset, uint8_t value);
+void fake_flash_write(uint32_t offset, const uint8_t *data, uint32_t len); /* as a programmer would */
+void fake_flash_read(uint32_t offset, uint8_t *out, uint32_t len);
+void fake_flash_set_torn(uint32_t offset, int torn); /* the double word's data and ECC disagree */
+int fake_flash_torn(uint32_t offset);
+void fake_flash_set_guard(uint32_t lo, uint32_t hi); /* writes outside are findings, not done */
+void fake_flash_cut_after(uint32_t ops, int tear);  /* power cut at operation ops + 1 */
+uint32_t fake_flash_log_len(void);
+uint32_t fake_flash_log_kind(uint32_t i);           /* 1 erase, 2 double-word program */
+uint32_t fake_flash_log_offset(uint32_t i);
+uint32_t fake_flash_log_cr(uint32_t i);             /* FLASH_CR of an erase (PNB, BKER) */
+void fake_flash_clear_log(void);
 void fake_flash_protect_page(uint32_t global_page); /* WRP: writes and erases refused */
 void fake_flash_set_busy_reads(uint32_t reads);     /* SR reads with BSY after an operation */
 void fake_flash_set_stuck_busy(int stuck);
 void fake_flash_poke_sr(uint32_t bits);             /* an error flag left from before */
 uint32_t fake_flash_peek(uint32_t offset);
 uint32_t fake_flash_stat(const char *name);
+int h_ecc_nmi(uint32_t eccr, uint32_t pc, uint32_t *frame_out); /* frame_out[8] */
+void fake_flash_snapshot(void);                    /* the array and its ECC flags, kept aside */
+void fake_flash_restore(void);                     /* ... and put back (WRP, log and counters reset) */
 
 /* ---- the flash backend through the hdc_flash interface ---- */
 int h_flash_open(uint32_t region_offset, uint32_t region_size, uint32_t poll_limit,
                  uint32_t *page_size, uint32_t *page_count, uint32_t *write_unit);
+int h_flash_open_window(uint32_t region_offset, uint32_t region_size, uint32_t write_offset,
+                        uint32_t write_size, uint32_t poll_limit, uint32_t *page_size,
+                        uint32_t *page_count);
 int h_flash_read(uint32_t offset, uint8_t *dst, uint32_t len);
 int h_flash_erase(uint32_t page);
 int h_flash_program(uint32_t offset, const uint8_t *src, uint32_t len);
 uint32_t h_flash_last_error_flags(void);
+uint32_t h_flash_ecc_errors(void);
+
+/* ---- RCC, PWR, TAMP backup registers, RNG ---- */
+void fake_backup_reset(void);                       /* RCC/PWR at reset; backup registers kept */
+void fake_backup_power_loss(void);                  /* VDD and VBAT gone: backup registers 0 */
+uint32_t fake_backup_register(uint32_t i);
+void fake_backup_set_register(uint32_t i, uint32_t v);
+uint32_t fake_rcc_peek(uint32_t offset);
+uint32_t fake_pwr_peek(uint32_t offset);
+uint32_t fake_backup_stat(const char *name);
+void fake_rng_reset(uint32_t seed, uint32_t fault); /* fault: 0 none, 1 seed, 2 clock, 3 stuck, 4 no DRDY */
+void fake_rng_set_fault(uint32_t fault);
+uint32_t fake_rng_stat(const char *name);
 
 /* ---- time: PCLK1 cycles (170 per us); moves the WWDG's prescaler and counter ---- */
 void fake_clock_advance(uint32_t cycles);

@@ -17,18 +17,19 @@ WARN = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Ws
         "-Wmissing-prototypes", "-Wvla", "-Wcast-qual", "-Wdouble-promotion", "-Wundef"]
 INCLUDES = [f"-I{REPO / 'firmware' / d}" for d in (
     "core/include", "protocol", "protocol/generated", "drive", "drive/generated", "store",
-    "ports/stm32g474")]
+    "boot", "ports/stm32g474")]
 
 # Driver status codes (fdcan.h, flash.h)
 CAN_OK, CAN_E_ARG, CAN_E_TIMEOUT, CAN_E_FULL, CAN_E_BUS_OFF, CAN_E_VERIFY = 0, -1, -2, -3, -4, -5
-FLASH_OK, FLASH_E_RANGE, FLASH_E_ALIGN, FLASH_E_NOT_ERASED, FLASH_E_IO = 0, -1, -2, -3, -4
+FLASH_OK, FLASH_E_RANGE, FLASH_E_ALIGN, FLASH_E_NOT_ERASED, FLASH_E_IO, FLASH_E_ECC = (
+    0, -1, -2, -3, -4, -5)
 
 # FDCAN register offsets, RM0440 44.4 register map (written independently of g4_regs.h)
 CCCR, NBTP, ECR, PSR, IR, IE, ILS, ILE, RXGFC, RXF0S, TXBC, TXFQS = (
     0x18, 0x1C, 0x40, 0x44, 0x50, 0x54, 0x58, 0x5C, 0x80, 0x90, 0xC0, 0xC4)
 TXBAR, TXBCR = 0xCC, 0xD0
 # FLASH register offsets, RM0440 3.7
-F_ACR, F_SR, F_CR = 0x00, 0x10, 0x14
+F_ACR, F_SR, F_CR, F_ECCR = 0x00, 0x10, 0x14, 0x18
 # WWDG register offsets, RM0440 43.5
 W_CR, W_CFR, W_SR = 0x00, 0x04, 0x08
 PCLK1_MHZ = 170
@@ -45,13 +46,41 @@ def cdef_text(header: Path) -> str:
                      if not line.lstrip().startswith("#"))
 
 
-def build_shared(out: Path, sources: list[Path], extra: list[str] | None = None) -> Path:
+def build_shared(out: Path, sources: list[Path], extra: list[str] | None = None,
+                 objects: list[Path] | None = None) -> Path:
     cmd = ["gcc", *WARN, "-O1", "-fPIC", "-shared", "-DHDC_G4_FAKE_BUS=1", *INCLUDES,
-           f"-I{HERE}", *(extra or []), *map(str, sources), "-o", str(out), "-lm"]
+           f"-I{HERE}", *(extra or []), *map(str, sources), *map(str, objects or []),
+           "-o", str(out), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stderr}"
     assert proc.stderr == "", proc.stderr   # warning-free
     return out
+
+
+# The vendored libsodium subset and the flags it builds warning-free with (firmware/boot/
+# boot.mk's SODIUM_CFLAGS: it does not under WARN's -Wshadow/-Wcast-qual).
+SODIUM = REPO / "third_party" / "libsodium"
+SODIUM_SRCS = [SODIUM / p for p in (
+    "crypto_sign/ed25519/ref10/open.c", "crypto_sign/ed25519/ref10/sign.c",
+    "crypto_core/ed25519/ref10/ed25519_ref10.c", "crypto_hash/sha512/cp/hash_sha512_cp.c",
+    "crypto_hash/sha256/cp/hash_sha256_cp.c", "crypto_verify/verify.c")]
+SODIUM_FLAGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wno-unused-function",
+                "-Wvla", "-Wundef", "-Wstrict-prototypes", "-DCONFIGURED=1",
+                f"-I{SODIUM / 'include' / 'sodium'}"]
+BOOT_CORE = sorted((REPO / "firmware" / "boot").glob("*.c")) + [
+    REPO / "firmware" / "boot" / "generated" / "boot_keys.c"]
+
+
+def build_sodium(out_dir: Path) -> list[Path]:
+    """libsodium's objects, position-independent, for a shared library of the tests."""
+    objects = []
+    for src in SODIUM_SRCS:
+        obj = out_dir / (src.stem + ".o")
+        cmd = ["gcc", *SODIUM_FLAGS, "-O1", "-fPIC", "-c", str(src), "-o", str(obj)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0 and proc.stderr == "", f"{' '.join(cmd)}\n{proc.stderr}"
+        objects.append(obj)
+    return objects
 
 
 @dataclass
@@ -162,6 +191,22 @@ class G4Fake:
         v = int(self.lib.fake_flash_stat(name.encode()))
         assert v != 0xDEADBEEF, name
         return v
+
+    # the whole array (offsets from 0x08000000)
+    def array_write(self, offset: int, data: bytes) -> None:
+        buf = self.ffi.new("uint8_t[]", list(data) or [0])
+        self.lib.fake_flash_write(offset, buf, len(data))
+
+    def array_read(self, offset: int, length: int) -> bytes:
+        buf = self.ffi.new("uint8_t[]", max(length, 1))
+        self.lib.fake_flash_read(offset, buf, length)
+        return bytes(buf[0:length])
+
+    def flash_log(self) -> list[tuple[int, int, int]]:
+        """(kind 1 erase / 2 program, offset, CR of an erase) of every operation done."""
+        lib = self.lib
+        return [(int(lib.fake_flash_log_kind(i)), int(lib.fake_flash_log_offset(i)),
+                 int(lib.fake_flash_log_cr(i))) for i in range(lib.fake_flash_log_len())]
 
 
 @dataclass

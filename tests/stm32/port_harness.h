@@ -4,6 +4,7 @@
 #include <stdint.h>
 int h_port_init(int master);
 int h_port_reboot(int master);
+int h_port_start(int master, uint32_t slot);
 uint32_t h_port_rx_id(uint32_t i);
 int h_port_poll(void);
 void h_port_tick(void);

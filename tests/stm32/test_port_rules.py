@@ -15,8 +15,25 @@ SOURCES = sorted(PORT.glob("*.c"))
 
 def test_the_port_has_its_parts() -> None:
     names = {p.name for p in SOURCES}
-    assert {"startup.c", "board.c", "fdcan.c", "g4_flash.c", "drive_port.c", "main.c"} <= names
-    assert (PORT / "link.ld").is_file() and (PORT / "port.mk").is_file()
+    assert {"startup.c", "board.c", "fdcan.c", "g4_flash.c", "drive_port.c", "main.c",
+            "boot_startup.c", "boot_main.c", "boot_port.c", "g4_rng.c", "g4_mailbox.c",
+            "drive_uds.c"} <= names
+    for f in ("boot.ld", "slot_a.ld", "slot_b.ld", "sections.ld", "port.mk", "boot.mk"):
+        assert (PORT / f).is_file(), f
+
+
+def test_every_port_file_goes_into_exactly_the_images_port_mk_says() -> None:
+    """A new .c that is in no list would silently be in no image (and one in two lists in
+    both): port.mk names each file once, common, application or bootloader."""
+    mk = (PORT / "port.mk").read_text()
+    lists = {}
+    for name in ("G4_COMMON_SRCS", "G4_APP_PORT_SRCS", "G4_BOOT_PORT_SRCS"):
+        m = re.search(rf"^{name} := \$\(addprefix \$\(G4_DIR\)/,([^)]*)\)", mk, re.M)
+        assert m, name
+        lists[name] = m.group(1).split()
+    named = [f for files in lists.values() for f in files]
+    assert sorted(named) == sorted(p.name for p in SOURCES)
+    assert "main.c" in lists["G4_APP_PORT_SRCS"] and "boot_main.c" in lists["G4_BOOT_PORT_SRCS"]
 
 
 def test_host_compiler_warning_free_and_no_recursion(tmp_path: Path) -> None:

@@ -10,11 +10,12 @@ the baseline of pending clean-ups (tools/misra/baseline.txt); anything else fail
              --list (print every finding), --cppcheck EXE, --build-dir DIR
 
 What is checked (SOURCES below): firmware/core, protocol (with generated/), drive (with
-generated/), store and the ports that ship a drive, ports/linux (hdc-drive) and
-ports/stm32g474 (the drive image), in one cppcheck run so that the addon's whole-program rules
-(unused macros and types, unique identifiers) see the whole of it; the includes are the native
-build's plus the two ports', the defines the STM32 image's defaults. Not checked:
-ports/mps2_an386 (a QEMU test image), ports/native (a benchmark), ports/cffi, firmware/fuzz.
+generated/), store, boot (the bootloader core) and the ports that ship a drive, ports/linux
+(hdc-drive) and ports/stm32g474 (the drive image), in one cppcheck run so that the addon's
+whole-program rules (unused macros and types, unique identifiers) see the whole of it; the
+includes are the native build's plus the two ports' and libsodium's, the defines the STM32
+image's defaults. Not checked: ports/mps2_an386 (a QEMU test image), ports/native (a
+benchmark), ports/cffi, firmware/fuzz.
 
 The verdict:
   - a finding covered by a deviation (rule, file in scope, source line matching the optional
@@ -62,6 +63,7 @@ SOURCES: tuple[str, ...] = (
     "firmware/protocol",
     "firmware/drive",
     "firmware/store",
+    "firmware/boot",
     "firmware/ports/linux",
     "firmware/ports/stm32g474",
 )
@@ -73,6 +75,8 @@ INCLUDES: tuple[str, ...] = (
     "firmware/drive",
     "firmware/drive/generated",
     "firmware/store",
+    "firmware/boot",
+    "third_party/libsodium/include/sodium",
     "firmware/ports/linux",
     "firmware/ports/stm32g474",
 )

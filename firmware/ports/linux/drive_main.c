@@ -18,7 +18,12 @@
  *   at t_k it sends SYNC(k), the plant answers with its measurements, and the cycle closes as
  *   soon as they are in or at t_k + --deadline-us (a deadline miss: the last torque is
  *   repeated, as for a lost frame). Timing statistics go to --stats FILE (JSON) at exit.
- * SIGINT/SIGTERM: the drive is disabled, a zero TORQUE_CMD is sent, the process exits 0. */
+ * SIGINT/SIGTERM: the drive is disabled, a zero TORQUE_CMD is sent, the process exits 0.
+ *
+ * Started by hdc-boot (the --boot-* options, boot_args.h) the drive also answers UDS
+ * (drive_uds.h: DIDs, DSC 02 and ECUReset refused while ARMED/RUNNING, one frame per joint
+ * cycle), confirms its image after HDC_BOOT_CONFIRM_CYCLES taken SYNCs, and resets by an exec
+ * of hdc-boot. Without them nothing of that runs. */
 #define _GNU_SOURCE /* ppoll */
 #include <errno.h>
 #include <poll.h>
@@ -30,9 +35,12 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "boot_args.h"
+#include "boot_image.h"
 #include "config_file.h"
 #include "flash_file.h"
 #include "drive.h"
+#include "drive_uds.h"
 #include "socketcan.h"
 
 #define LATENCY_BIN_US 10U
@@ -56,6 +64,7 @@ typedef struct {
     long deadline_us;
     long cycles;
     long meas_hold_max; /* -1: the drive's default */
+    hdc_boot_args boot; /* from hdc-boot; boot.booted false when started on its own */
 } options;
 
 typedef struct {
@@ -74,6 +83,12 @@ static long long now_ns(void)
     struct timespec ts;
     (void)clock_gettime(CLOCK_MONOTONIC, &ts);
     return ((long long)ts.tv_sec * 1000000000LL) + ts.tv_nsec;
+}
+
+/* The loops end on a stop request, or once an ECU reset / DSC 02 was answered over UDS. */
+static bool leaving(const hdc_drive_uds *uds)
+{
+    return (stop_requested != 0) || hdc_drive_uds_reset_due(uds);
 }
 
 static void sleep_until(long long t_ns)
@@ -108,8 +123,8 @@ static int flush_drive_tx(int fd, hdc_drive *drive)
  * watchdog runs on, so a master whose count the drive cannot follow is declared lost (and a
  * new count starts) instead of being refused forever. 0: time is up or the wait condition
  * holds; -1 on error. */
-static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_complete,
-                   int until_sync, timing_stats *st)
+static int service(int fd, hdc_drive *drive, hdc_drive_uds *uds, long long t_end_ns,
+                   int until_complete, int until_sync, timing_stats *st)
 {
     for (;;) {
         hdc_can_frame f;
@@ -117,9 +132,13 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
         struct timespec wait;
         long long left = t_end_ns - now_ns();
         long long left_s;
+        const long long uds_wait = hdc_drive_uds_wait_ns(uds);
         int r;
-        if (stop_requested || (left <= 0) || (until_complete && hdc_drive_cycle_complete(drive))) {
+        if (leaving(uds) || (left <= 0) || (until_complete && hdc_drive_cycle_complete(drive))) {
             return 0;
+        }
+        if ((uds_wait >= 0) && (uds_wait < left)) {
+            left = uds_wait; /* a UDS answer is being sent: wake for its next slot */
         }
         p.fd = fd;
         p.events = POLLIN;
@@ -137,12 +156,18 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
             return -1;
         }
         if (r == 0) {
+            if (hdc_drive_uds_between(uds, fd, now_ns()) != 0) {
+                return -1;
+            }
             continue;
         }
         r = hdc_socketcan_read(fd, &f);
         if (r < 0) {
             perror("hdc-drive: read");
             return -1;
+        }
+        if ((r == 1) && hdc_drive_uds_frame(uds, &f, now_ns())) {
+            r = 0; /* a diagnostic request: the UDS server's, not the drive's */
         }
         if (r == 1) {
             const long long t0 = now_ns();
@@ -158,9 +183,17 @@ static int service(int fd, hdc_drive *drive, long long t_end_ns, int until_compl
             if (flush_drive_tx(fd, drive) != 0) {
                 return -1;
             }
+            /* a taken SYNC: its TORQUE_CMD has left, now the cycle's one UDS frame */
+            if ((f.id == 0x080U) && (drive->cycles != cycles)
+                && (hdc_drive_uds_after_cycle(uds, fd, now_ns()) != 0)) {
+                return -1;
+            }
             if (until_sync && (f.id == 0x080U) && (drive->cycles != cycles)) {
                 return 1;
             }
+        }
+        if (hdc_drive_uds_between(uds, fd, now_ns()) != 0) {
+            return -1;
         }
     }
 }
@@ -214,14 +247,15 @@ static void write_stats(const options *o, const timing_stats *st, const hdc_driv
     (void)fclose(f);
 }
 
-static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *st)
+static int run_follow(int fd, hdc_drive *drive, hdc_drive_uds *uds, const options *o,
+                      timing_stats *st)
 {
     const bool watched = (o->sync_watchdog_ms > 0);
     /* unwatched: wake once a second all the same, to see a stop request */
     const long long watchdog = watched ? (o->sync_watchdog_ms * 1000000LL) : 1000000000LL;
     long long last = now_ns();
-    while (!stop_requested) {
-        const int r = service(fd, drive, last + watchdog, 0, 1, st);
+    while (!leaving(uds)) {
+        const int r = service(fd, drive, uds, last + watchdog, 0, 1, st);
         if (r < 0) {
             return -1;
         }
@@ -231,27 +265,28 @@ static int run_follow(int fd, hdc_drive *drive, const options *o, timing_stats *
             if ((o->cycles > 0) && ((long)st->cycles >= o->cycles)) {
                 break;
             }
-        } else if (!stop_requested && !watched) {
+        } else if (!leaving(uds) && !watched) {
             last = now_ns(); /* simulated time: waiting for the master is not a fault */
-        } else if (!stop_requested) {
+        } else if (!leaving(uds)) {
             hdc_drive_sync_timeout(drive); /* a watchdog period without SYNC */
             if (flush_drive_tx(fd, drive) != 0) {
                 return -1;
             }
             last = now_ns();
         } else {
-            /* a stop request: the loop ends */
+            /* a stop request or a reset: the loop ends */
         }
     }
     return 0;
 }
 
-static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *st)
+static int run_master(int fd, hdc_drive *drive, hdc_drive_uds *uds, const options *o,
+                      timing_stats *st)
 {
     const float period_ns = hdc_config_joint_period(&drive->cfg) * 1e9f;
     const long long period = (long long)period_ns;
     long long t_k = now_ns() + period;
-    while (!stop_requested && ((o->cycles <= 0) || ((long)st->cycles < o->cycles))) {
+    while (!leaving(uds) && ((o->cycles <= 0) || ((long)st->cycles < o->cycles))) {
         long long late;
         long long t_sync;
         sleep_until(t_k);
@@ -268,21 +303,21 @@ static int run_master(int fd, hdc_drive *drive, const options *o, timing_stats *
         if (flush_drive_tx(fd, drive) != 0) {
             return -1;
         }
-        if (service(fd, drive, t_k + (o->deadline_us * 1000LL), 1, 0, st) < 0) {
+        if (service(fd, drive, uds, t_k + (o->deadline_us * 1000LL), 1, 0, st) < 0) {
             return -1;
         }
         if (!hdc_drive_cycle_complete(drive)) {
             st->deadline_misses++;
         }
         hdc_drive_close_cycle(drive);
-        if (flush_drive_tx(fd, drive) != 0) {
+        if ((flush_drive_tx(fd, drive) != 0) || (hdc_drive_uds_after_cycle(uds, fd, now_ns()) != 0)) {
             return -1;
         }
         record_latency(st, now_ns() - t_sync);
         st->cycles++;
         /* frames between cycles (commands, set-points), then the next absolute deadline;
          * a cycle that overran does not shift the grid: its slot is simply lost */
-        if (service(fd, drive, (t_k + period) - (period / 20), 0, 0, st) < 0) {
+        if (service(fd, drive, uds, (t_k + period) - (period / 20), 0, 0, st) < 0) {
             return -1;
         }
         t_k += period;
@@ -323,9 +358,20 @@ static int parse(int argc, char **argv, options *o)
     o->deadline_us = 800;
     o->cycles = 0;
     o->meas_hold_max = -1;
+    hdc_boot_args_init(&o->boot);
     for (i = 1; i < argc; ++i) {
         const char *a = argv[i];
         const char *v = ((i + 1) < argc) ? argv[i + 1] : NULL;
+        const int taken = hdc_boot_args_take(&o->boot, argc, argv, i);
+        if (taken < 0) {
+            return -1;
+        }
+        if (taken > 0) { /* one of hdc-boot's --boot-* options */
+            if (taken == 2) {
+                ++i;
+            }
+            continue;
+        }
         if ((strcmp(a, "--help") == 0) || (strcmp(a, "-h") == 0)) {
             return 1;
         }
@@ -376,6 +422,9 @@ static int parse(int argc, char **argv, options *o)
             return -1;
         }
         ++i;
+    }
+    if (!hdc_boot_args_valid(&o->boot)) {
+        return -1;
     }
     if ((o->sync_watchdog_ms < 0) || (o->deadline_us < 10)) {
         (void)fprintf(stderr, "hdc-drive: --sync-watchdog-ms must be >= 0 (0: none), --deadline-us >= 10\n");
@@ -445,6 +494,11 @@ static void print_help(void)
         "                         refused. Excludes --store.\n"
         "  -h, --help             this text.\n"
         "\n"
+        "Started by hdc-boot (the bootloader, from a slot of its flash file) the drive gets its\n"
+        "--boot-* options too (firmware/ports/linux/boot_args.h): it then also answers UDS on\n"
+        "0x7E0/0x7E8 (DIDs; DSC 02 and ECU reset refused while ARMED or RUNNING), confirms its\n"
+        "image after 1000 taken SYNCs, and an ECU reset or DSC 02 restarts hdc-boot.\n"
+        "\n"
         "stderr: where the parameters came from at start; at exit \"stopped after N cycles\".\n"
         "Exit status: 0 after SIGINT, SIGTERM or --cycles (the drive goes to IDLE and sends a zero\n"
         "TORQUE_CMD first); 1 on a socket error; 2 on a bad option, configuration, store or\n"
@@ -480,6 +534,8 @@ int main(int argc, char **argv)
     static hdc_drive drive;
     static timing_stats stats;
     static hdc_flash_file store_file;
+    static hdc_drive_uds uds;
+    float period_ns;
     hdc_flash store;
     hdc_config cfg;
     hdc_drive_limits limits;
@@ -542,14 +598,26 @@ int main(int argc, char **argv)
     (void)sigaction(SIGTERM, &sa, NULL);
     (void)fprintf(stderr, "hdc-drive: on %s, %s mode, joint period %.0f us\n", o.ifname,
             o.master ? "cycle master" : "follower", (double)hdc_config_joint_period(&cfg) * 1e6);
-    rc = o.master ? run_master(fd, &drive, &o, &stats) : run_follow(fd, &drive, &o, &stats);
+    period_ns = hdc_config_joint_period(&cfg) * 1e9f;
+    if (hdc_drive_uds_open(&uds, &o.boot, (uint32_t)HDC_BOOT_CONFIRM_CYCLES, (long long)period_ns,
+                           &drive, now_ns()) != 0) {
+        return 2;
+    }
+    rc = o.master ? run_master(fd, &drive, &uds, &o, &stats) : run_follow(fd, &drive, &uds, &o, &stats);
     hdc_drive_shutdown(&drive); /* zero torque before leaving */
     (void)flush_drive_tx(fd, &drive);
-    (void)close(fd);
+    if (!hdc_drive_uds_reset_due(&uds)) {
+        (void)close(fd); /* a reset keeps it: hdc-boot goes on on the same bus */
+    }
     if (o.store_path != NULL) {
         hdc_flash_file_close(&store_file);
     }
     write_stats(&o, &stats, &drive);
     (void)fprintf(stderr, "hdc-drive: stopped after %lu cycles, zero torque commanded\n", stats.cycles);
+    if (hdc_drive_uds_reset_due(&uds)) {
+        /* ECU reset or DSC 02: hdc-boot in this process, on the same bus descriptor */
+        (void)hdc_drive_uds_reset(&uds, o.ifname, argc, argv);
+        return 1;
+    }
     return (rc == 0) ? 0 : 1;
 }

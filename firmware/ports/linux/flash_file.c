@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -146,6 +147,85 @@ static int ff_program(void *ctx, uint32_t offset, const uint8_t *src, uint32_t l
         return HDC_FLASH_OK;
     }
     if (write_all(ff->fd, offset, src, len) != (int)HDC_FLASH_OK) {
+        return HDC_FLASH_E_IO;
+    }
+    return durable(ff->fd);
+}
+
+/* The "lowbias32" integer hash, as ram_flash.c: noise bytes of a torn op from the address. */
+static uint8_t tear_noise(uint32_t addr)
+{
+    uint32_t h = addr ^ 0x9E3779B9U;
+    h ^= h >> 16;
+    h *= 0x7FEB352DU;
+    h ^= h >> 15;
+    h *= 0x846CA68BU;
+    h ^= h >> 16;
+    return (uint8_t)(h >> 8);
+}
+
+/* Rewrites [offset, offset + len) byte by byte as keep(old) | set or keep(old) & clear. */
+static int tear_bytes(const hdc_flash_file *ff, uint32_t offset, uint32_t len, bool erase)
+{
+    uint8_t cur[IO_CHUNK];
+    uint32_t off;
+    uint32_t n;
+    uint32_t i;
+    for (off = 0U; off < len; off += n) {
+        const uint32_t rest = len - off;
+        n = (rest < (uint32_t)IO_CHUNK) ? rest : (uint32_t)IO_CHUNK;
+        if (read_all(ff->fd, offset + off, cur, n) != (int)HDC_FLASH_OK) {
+            return HDC_FLASH_E_IO;
+        }
+        for (i = 0U; i < n; ++i) {
+            const uint8_t x = tear_noise(offset + off + i);
+            cur[i] = erase ? (uint8_t)(cur[i] | x) : (uint8_t)(cur[i] & x);
+        }
+        if (write_all(ff->fd, offset + off, cur, n) != (int)HDC_FLASH_OK) {
+            return HDC_FLASH_E_IO;
+        }
+    }
+    return HDC_FLASH_OK;
+}
+
+int hdc_flash_file_tear_erase(hdc_flash_file *ff, uint32_t page)
+{
+    uint32_t base;
+    uint32_t half;
+    if ((ff == NULL) || (ff->fd < 0)) {
+        return HDC_FLASH_E_IO;
+    }
+    if (page >= ff->page_count) {
+        return HDC_FLASH_E_RANGE;
+    }
+    base = page * ff->page_size;
+    half = ff->page_size / 2U;
+    if ((fill_erased(ff->fd, base, half) != (int)HDC_FLASH_OK)
+        || (tear_bytes(ff, base + half, ff->page_size - half, true) != (int)HDC_FLASH_OK)) {
+        return HDC_FLASH_E_IO;
+    }
+    return durable(ff->fd);
+}
+
+int hdc_flash_file_tear_program(hdc_flash_file *ff, uint32_t offset, const uint8_t *src,
+                                uint32_t len)
+{
+    const uint32_t unit = (uint32_t)HDC_FLASH_FILE_WRITE_UNIT;
+    uint32_t done;
+    if ((ff == NULL) || (ff->fd < 0)) {
+        return HDC_FLASH_E_IO;
+    }
+    if ((offset > ff->size) || (len > (ff->size - offset)) || (src == NULL) || (len == 0U)) {
+        return HDC_FLASH_E_RANGE;
+    }
+    if (((offset % unit) != 0U) || ((len % unit) != 0U)) {
+        return HDC_FLASH_E_ALIGN;
+    }
+    done = ((len / unit) / 2U) * unit;
+    if ((done > 0U) && (write_all(ff->fd, offset, src, done) != (int)HDC_FLASH_OK)) {
+        return HDC_FLASH_E_IO;
+    }
+    if (tear_bytes(ff, offset + done, unit, false) != (int)HDC_FLASH_OK) {
         return HDC_FLASH_E_IO;
     }
     return durable(ff->fd);

@@ -29,6 +29,16 @@ typedef struct {
 int hdc_flash_file_open(hdc_flash_file *ff, hdc_flash *flash, const char *path,
                         uint32_t page_size, uint32_t page_count);
 
+/* Power-cut tests only (boot_cut.h): the state a cut during an op leaves, written straight to
+ * the file and synced, modelled as ram_flash.h models it. tear_erase: the first half of the
+ * page erased, each byte of the second half old | noise. tear_program (an op the medium would
+ * take: aligned, over erased bytes): the first half of its write units written, the unit in
+ * flight old & noise, the rest untouched. The noise is a hash of the address: a failing case
+ * replays exactly. HDC_FLASH_OK or the error the op itself would give. */
+int hdc_flash_file_tear_erase(hdc_flash_file *ff, uint32_t page);
+int hdc_flash_file_tear_program(hdc_flash_file *ff, uint32_t offset, const uint8_t *src,
+                                uint32_t len);
+
 /* Closes the file (safe on a closed or failed-to-open medium). */
 void hdc_flash_file_close(hdc_flash_file *ff);
 

@@ -1,5 +1,6 @@
 #define _DEFAULT_SOURCE
 #include "socketcan.h"
+#include "frame_pipe.h"
 
 #include <errno.h>
 #include <linux/can.h>
@@ -16,6 +17,9 @@ int hdc_socketcan_open(const char *ifname)
     struct sockaddr_can addr;
     struct ifreq ifr;
     int fd;
+    if (hdc_frame_pipe_named(ifname)) {
+        return hdc_frame_pipe_open(ifname); /* no SocketCAN here: the parent's socketpair */
+    }
     if (strlen(ifname) >= sizeof(ifr.ifr_name)) {
         (void)fprintf(stderr, "hdc-drive: interface name '%s' is too long\n", ifname);
         return -1;
@@ -54,6 +58,10 @@ int hdc_socketcan_read(int fd, hdc_can_frame *frame)
     if (n < 0) {
         return ((errno == EINTR) || (errno == EAGAIN)) ? 0 : -1;
     }
+    if (n == 0) {
+        errno = EPIPE; /* a frame pipe whose other end closed: the bus is gone (raw CAN never reads 0) */
+        return -1;
+    }
     if (((size_t)n != sizeof(cf))
         || ((cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0U)
         || (cf.can_dlc > 8U)) {
@@ -74,5 +82,6 @@ int hdc_socketcan_write(int fd, const hdc_can_frame *frame)
     cf.can_id = frame->id & CAN_SFF_MASK;
     cf.can_dlc = frame->dlc;
     (void)memcpy(cf.data, frame->data, frame->dlc);
-    return (write(fd, &cf, sizeof(cf)) == (ssize_t)sizeof(cf)) ? 0 : -1;
+    /* send, not write: a frame pipe whose reader is gone gives EPIPE, not a SIGPIPE death */
+    return (send(fd, &cf, sizeof(cf), MSG_NOSIGNAL) == (ssize_t)sizeof(cf)) ? 0 : -1;
 }

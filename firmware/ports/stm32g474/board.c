@@ -1,6 +1,7 @@
 /* STM32G474 board layer. See board.h. */
 #include "board.h"
 
+#include "g4_flash.h"
 #include "g4_mmio.h"
 
 #define RCC ((hdc_g4_rcc_regs *)HDC_G4_RCC_ADDR)
@@ -16,6 +17,10 @@
 #define NVIC_ISER ((volatile uint32_t *)0xE000E100UL)
 #define NVIC_IPR ((volatile uint8_t *)0xE000E400UL)
 #define SCB_DEMCR (*(volatile uint32_t *)0xE000EDFCUL)
+#define SCB_AIRCR (*(volatile uint32_t *)0xE000ED0CUL)
+#define AIRCR_VECTKEY (0x05FAUL << 16)
+#define AIRCR_PRIGROUP_MASK (0x7UL << 8)
+#define AIRCR_SYSRESETREQ (1UL << 2)
 #define DWT_CTRL (*(volatile uint32_t *)0xE0001000UL)
 #define DWT_CYCCNT (*(volatile uint32_t *)0xE0001004UL)
 #define DEMCR_TRCENA (1UL << 24)
@@ -46,6 +51,11 @@ volatile uint32_t *hdc_g4_store_region(void)
 {
     return (volatile uint32_t *)(HDC_G4_FLASH_ADDR + HDC_G4_STORE_OFFSET);
 }
+volatile uint32_t *hdc_g4_flash_array(void) { return (volatile uint32_t *)HDC_G4_FLASH_ADDR; }
+hdc_g4_tamp_regs *hdc_g4_tamp_block(void) { return (hdc_g4_tamp_regs *)HDC_G4_TAMP_ADDR; }
+hdc_g4_pwr_regs *hdc_g4_pwr_block(void) { return PWR; }
+hdc_g4_rcc_regs *hdc_g4_rcc_block(void) { return RCC; }
+hdc_g4_rng_regs *hdc_g4_rng_block(void) { return (hdc_g4_rng_regs *)HDC_G4_RNG_ADDR; }
 
 static bool wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want)
 {
@@ -218,12 +228,77 @@ void hdc_g4_irq_enable(uint32_t irq, uint32_t priority)
     NVIC_ISER[irq / 32U] = (uint32_t)1U << (irq % 32U);
 }
 
-void hdc_g4_irq_disable_all(void)
+static void irq_disable_all(void)
 {
     __asm__ volatile("cpsid i" ::: "memory");
 }
 
-void hdc_g4_can_silence(void)
+static void can_silence(void)
 {
     FDCAN1->CCCR |= HDC_FDCAN_CCCR_INIT;
+}
+
+bool hdc_g4_rng_board_init(void)
+{
+    /* RM0440 7.2.5 (HSI48) and 7.4.26 (CLK48SEL = 00: HSI48, the reset value, kept) */
+    RCC->CRRCR |= HDC_RCC_CRRCR_HSI48ON;
+    if (!wait_set(&RCC->CRRCR, HDC_RCC_CRRCR_HSI48RDY, HDC_RCC_CRRCR_HSI48RDY)) {
+        return false;
+    }
+    RCC->CCIPR &= ~HDC_RCC_CCIPR_CLK48SEL_MASK;
+    RCC->AHB2ENR |= HDC_RCC_AHB2ENR_RNGEN;
+    (void)RCC->AHB2ENR;
+    return true;
+}
+
+void hdc_g4_device_uid(uint8_t out[12])
+{
+    const volatile uint32_t *uid = (const volatile uint32_t *)HDC_G4_UID_ADDR;
+    uint32_t i;
+    for (i = 0U; i < 12U; ++i) {
+        out[i] = (uint8_t)(uid[i / 4U] >> (8U * (i % 4U)));
+    }
+}
+
+void hdc_g4_system_reset(void)
+{
+    __asm__ volatile("dsb" ::: "memory"); /* every write before is done */
+    SCB_AIRCR = AIRCR_VECTKEY | (SCB_AIRCR & AIRCR_PRIGROUP_MASK) | AIRCR_SYSRESETREQ;
+    __asm__ volatile("dsb" ::: "memory");
+    for (;;) {
+    }
+}
+
+void hdc_g4_default_handler(void)
+{
+    irq_disable_all();
+    can_silence();
+    for (;;) {
+    }
+}
+
+/* The NMI entry: r0 = the stacked frame (MSP or PSP, EXC_RETURN bit 2), then the C decision;
+ * lr still holds EXC_RETURN, so its return is the exception return. */
+__asm__(
+    "    .pushsection .text.hdc_g4_nmi_handler,\"ax\",%progbits\n"
+    "    .syntax unified\n"
+    "    .thumb\n"
+    "    .global hdc_g4_nmi_handler\n"
+    "    .type hdc_g4_nmi_handler, %function\n"
+    "    .thumb_func\n"
+    "hdc_g4_nmi_handler:\n"
+    "    tst lr, #4\n"
+    "    ite eq\n"
+    "    mrseq r0, msp\n"
+    "    mrsne r0, psp\n"
+    "    b hdc_g4_flash_nmi\n"
+    "    .size hdc_g4_nmi_handler, . - hdc_g4_nmi_handler\n"
+    "    .popsection\n");
+
+void hdc_g4_flash_nmi(uint32_t *frame)
+{
+    if (!hdc_g4_flash_ecc_nmi(FLASHR, frame, (uint32_t)(uintptr_t)&hdc_g4_ecc_load_insn,
+                              (uint32_t)(uintptr_t)&hdc_g4_ecc_load_end)) {
+        hdc_g4_default_handler(); /* not ours: stop, the watchdog resets */
+    }
 }

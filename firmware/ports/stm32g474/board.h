@@ -31,8 +31,11 @@
 #define HDC_G4_FLASH_REGS_ADDR 0x40022000UL
 #define HDC_G4_GPIOA_ADDR 0x48000000UL
 #define HDC_G4_FLASH_ADDR 0x08000000UL      /* main flash, RM0440 2.4 */
+#define HDC_G4_TAMP_ADDR 0x40002400UL       /* tamper and backup registers */
+#define HDC_G4_RNG_ADDR 0x50060800UL        /* AHB2 */
+#define HDC_G4_UID_ADDR 0x1FFF7590UL        /* 96-bit unique device id (RM0440, device electronic signature) */
 
-/* The parameter store: the last 8 KiB of flash, kept out of the image by link.ld */
+/* The parameter store: the last 8 KiB of flash, kept out of every image by sections.ld */
 #define HDC_G4_STORE_OFFSET 0x7E000UL
 #define HDC_G4_STORE_SIZE 0x2000UL
 
@@ -55,6 +58,11 @@ volatile uint32_t *hdc_g4_fdcan1_ram(void);
 hdc_g4_flash_regs *hdc_g4_flash_regs_block(void);
 hdc_g4_wwdg_regs *hdc_g4_wwdg_block(void);
 volatile uint32_t *hdc_g4_store_region(void);
+volatile uint32_t *hdc_g4_flash_array(void);  /* the whole 512 KiB, from 0x08000000 */
+hdc_g4_tamp_regs *hdc_g4_tamp_block(void);
+hdc_g4_pwr_regs *hdc_g4_pwr_block(void);
+hdc_g4_rcc_regs *hdc_g4_rcc_block(void);
+hdc_g4_rng_regs *hdc_g4_rng_block(void);
 
 /* SYSCLK 170 MHz: flash 4 wait states, range 1 boost mode, PLL (M, N = 85, R = 2). */
 hdc_g4_clock_source hdc_g4_clock_init(void);
@@ -82,9 +90,27 @@ void hdc_g4_cycle_counter_init(void);
 uint32_t hdc_g4_cycles(void);
 
 void hdc_g4_irq_enable(uint32_t irq, uint32_t priority);
-void hdc_g4_irq_disable_all(void); /* PRIMASK: used by the fault path only */
 
-/* Leave the bus at once (FDCAN1 CCCR.INIT): a faulted drive goes silent. */
-void hdc_g4_can_silence(void);
+/* A fault, an unexpected interrupt, a failed start (both images): interrupts off (PRIMASK),
+ * off the bus at once (FDCAN1 CCCR.INIT: a faulted drive goes silent), stop; the IWDG (when
+ * running) then resets the part. Does not return. */
+void hdc_g4_default_handler(void);
+
+/* The NMI vector of both images: an ECC double error of g4_flash.h's ECC-safe load returns
+ * to it with the error flagged (hdc_g4_flash_ecc_nmi); any other NMI is a default_handler
+ * stop. The entry picks the stacked frame (MSP or PSP) and calls hdc_g4_flash_nmi. */
+void hdc_g4_nmi_handler(void);
+void hdc_g4_flash_nmi(uint32_t *frame);
+
+/* The RNG's kernel clock (HSI48, RCC_CCIPR.CLK48SEL = 00) and bus clock. False if HSI48 did
+ * not start. */
+bool hdc_g4_rng_board_init(void);
+
+/* The 96-bit unique device id, little-endian words as read (DID F18C, the seed). */
+void hdc_g4_device_uid(uint8_t out[12]);
+
+/* System reset (SCB_AIRCR.SYSRESETREQ, ARMv7-M B3.2.6): the part restarts at the bootloader's
+ * vector table; the TAMP backup registers keep the mailbox. Does not return. */
+void hdc_g4_system_reset(void);
 
 #endif

@@ -124,7 +124,39 @@ hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
     port->tick_max_ns = 0U;
     port->sync_refused = 0U;
     port->sync_timeouts = 0U;
+    port->uds.ready = false;
+    port->uds_tx_due = false;
+    port->uds_due_at = 0U;
+    port->uds_due_cycles = (port->joint_period_us / 2U) * (HDC_G4_SYSCLK_HZ / 1000000UL);
+    port->cycle_ran = false;
+    port->uds_tx_frames = 0U;
     return HDC_OK;
+}
+
+/* A cycle's frames were handed to the FDCAN: one UDS frame may follow them within half a
+ * period (later, the next cycle's TORQUE_CMD could be queued behind it). */
+static void uds_due(hdc_g4_drive_port *port)
+{
+    port->uds_tx_due = true;
+    port->uds_due_at = hdc_g4_cycles();
+}
+
+static bool port_drive_active(void *ctx)
+{
+    const hdc_g4_drive_port *port = (const hdc_g4_drive_port *)ctx;
+    return (port->drive.state == HDC_DRIVE_ARMED) || (port->drive.state == HDC_DRIVE_RUNNING);
+}
+
+bool hdc_g4_drive_port_attach_uds(hdc_g4_drive_port *port, const hdc_g4_drive_uds_setup *setup)
+{
+    hdc_g4_drive_uds_setup s;
+    if ((port == NULL) || (setup == NULL)) {
+        return false;
+    }
+    s = *setup;
+    s.drive_active = port_drive_active;
+    s.ctx = port;
+    return hdc_g4_drive_uds_init(&port->uds, &s);
 }
 
 void hdc_g4_drive_port_start_watchdog(hdc_g4_drive_port *port)
@@ -258,6 +290,8 @@ static void close_cycle(hdc_g4_drive_port *port)
     port->cycle_open = false;
     flush_tx(port);
     hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
+    port->cycle_ran = true;
+    uds_due(port);
 }
 
 /* Follower: SYNC(k) closes cycle k: the measurements before it are with the drive. */
@@ -282,7 +316,47 @@ static bool sync_cycle(hdc_g4_drive_port *port, const hdc_can_frame *f)
     port->last_ticks = *port->joint_ticks;
     flush_tx(port);
     hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
-    return feed(port);
+    uds_due(port);
+    if (!feed(port)) {
+        return false;
+    }
+    (void)hdc_g4_drive_uds_cycle_taken(&port->uds); /* a taken SYNC; its frames have left */
+    return true;
+}
+
+/* UDS after the cycle work, outside its checkpoints: the pass of the profile, then at most
+ * one frame, into an empty TX FIFO, once per cycle whose frames were handed over. */
+static void serve_uds(hdc_g4_drive_port *port)
+{
+    uint32_t id;
+    uint8_t dlc;
+    uint8_t data[8];
+    bool empty;
+    if (!port->uds.ready || tripped(port)) {
+        return;
+    }
+    flush_tx(port); /* the drive's own frames first, always */
+    empty = hdc_fdcan_tx_free(port->can) == (uint32_t)HDC_FDCAN_TX_BUFFERS;
+    hdc_g4_drive_uds_poll(&port->uds, empty);
+    if (port->uds_tx_due && ((hdc_g4_cycles() - port->uds_due_at) >= port->uds_due_cycles)) {
+        port->uds_tx_due = false; /* too late in this period: wait for the next cycle */
+    }
+    if (port->uds_tx_due && empty && hdc_g4_drive_uds_pop(&port->uds, &id, &dlc, data)) {
+        hdc_fdcan_frame out;
+        uint32_t i;
+        out.id = id;
+        out.dlc = dlc;
+        for (i = 0U; i < 8U; ++i) {
+            out.data[i] = data[i];
+        }
+        if (hdc_fdcan_send(port->can, &out) == HDC_FDCAN_OK) {
+            port->uds_tx_frames = (port->uds_tx_frames == 0xFFFFFFFFUL) ? port->uds_tx_frames
+                                                                        : (port->uds_tx_frames + 1U);
+        } else {
+            port->tx_refused = (port->tx_refused == 0xFFFFFFFFUL) ? port->tx_refused : (port->tx_refused + 1U);
+        }
+        port->uds_tx_due = false;
+    }
 }
 
 bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
@@ -302,7 +376,9 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
         for (i = 0U; i < 8U; ++i) {
             f.data[i] = rx.data[i];
         }
-        if ((f.id == HDC_CAN_SYNC_FRAME_ID) && !port->master) {
+        if (hdc_g4_is_uds_id(f.id)) {
+            hdc_g4_drive_uds_receive(&port->uds, f.id, f.dlc, f.data);
+        } else if ((f.id == HDC_CAN_SYNC_FRAME_ID) && !port->master) {
             completed = sync_cycle(port, &f) || completed;
         } else {
             hdc_drive_receive(&port->drive, &f);
@@ -331,6 +407,10 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
             if (tripped(port)) {
                 return false;
             }
+            if (completed && port->cycle_ran) {
+                (void)hdc_g4_drive_uds_cycle_taken(&port->uds); /* the cycle it sent SYNC for */
+            }
+            port->cycle_ran = false;
             hdc_drive_open_cycle(&port->drive);
             port->cycle_opened_at = hdc_g4_cycles();
             port->cycle_open = true;
@@ -342,6 +422,7 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
             hdc_drive_sync_timeout(&port->drive);
             flush_tx(port);
             hdc_g4_seqmon_pass(&port->seq, HDC_G4_CP_TRANSMIT);
+            uds_due(port);
             completed = feed(port);
             if (tripped(port)) {
                 return false;
@@ -349,6 +430,7 @@ bool hdc_g4_drive_port_poll(hdc_g4_drive_port *port)
         }
         flush_tx(port);
     }
+    serve_uds(port);
     hdc_fdcan_service(port->can);
     return completed;
 }

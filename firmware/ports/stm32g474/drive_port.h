@@ -22,6 +22,12 @@
  * repeated, out of range) is no cycle: the joint timer is not restarted for it, so the SYNC
  * timeout comes 1.5 periods after the last good one (and hdc_drive_sync_timeout counts it).
  *
+ * UDS (drive_uds.h), outside the cycle's checkpoints: 0x7E0/0x7DF frames go to the application
+ * profile; after a cycle's frames were handed to the FDCAN (a SYNC cycle, a SYNC timeout, a
+ * master cycle), one UDS frame may go out, and only into an empty TX FIFO, so it never waits
+ * ahead of a TORQUE_CMD; each taken SYNC (a cycle whose WWDG feed succeeded) counts for the
+ * confirm, whose one mark write follows right after that cycle's frames.
+ *
  * hdc_g4_drive_port_poll returns true when a control cycle completed and its sequence was
  * right (a SYNC cycle, a handled SYNC timeout, a master cycle boundary): the only moment main
  * feeds the independent watchdog. After a sequence error the WWDG has been tripped: on the
@@ -33,6 +39,7 @@
 #include <stdint.h>
 
 #include "drive.h"
+#include "drive_uds.h"
 #include "fdcan.h"
 #include "flash.h"
 #include "wwdg.h"
@@ -63,6 +70,13 @@ typedef struct {
     /* the parameter store as the drive sees it: the medium behind the watchdog hold */
     const hdc_flash *medium;
     hdc_flash guarded;
+    /* UDS: the application profile, and its TX rule */
+    hdc_g4_drive_uds uds;
+    bool uds_tx_due;           /* a cycle's frames left: one UDS frame may follow them */
+    uint32_t uds_due_at;       /* DWT cycles when they did */
+    uint32_t uds_due_cycles;   /* half a joint period: the UDS frame's window */
+    bool cycle_ran;            /* master: the period before the next feed closed a cycle */
+    uint32_t uds_tx_frames;    /* UDS frames sent */
 } hdc_g4_drive_port;
 
 /* The standard IDs the drive receives: the acceptance filter list for FDCAN1. */
@@ -75,6 +89,10 @@ const uint16_t *hdc_g4_drive_rx_ids(uint8_t *count);
 hdc_status hdc_g4_drive_port_init(hdc_g4_drive_port *port, hdc_fdcan *can,
                                   const volatile uint32_t *joint_ticks, const hdc_flash *store,
                                   hdc_g4_wwdg_regs *wwdg_regs, bool master);
+
+/* The application's UDS (after init; without it UDS frames are dropped). setup's
+ * drive_active/ctx are the port's own. False if drive_uds refuses the setup. */
+bool hdc_g4_drive_port_attach_uds(hdc_g4_drive_port *port, const hdc_g4_drive_uds_setup *setup);
 
 /* Starts the WWDG (after the joint timer and the IWDG: from here a stalled loop resets). */
 void hdc_g4_drive_port_start_watchdog(hdc_g4_drive_port *port);

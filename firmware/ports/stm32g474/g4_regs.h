@@ -197,6 +197,7 @@ typedef struct {
 HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, KEYR, 0x08);
 HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, SR, 0x10);
 HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, CR, 0x14);
+HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, ECCR, 0x18);
 HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, OPTR, 0x20);
 
 /* ACR, RM0440 3.7.1 */
@@ -236,6 +237,14 @@ HDC_G4_OFFSET_CHECK(hdc_g4_flash_regs, OPTR, 0x20);
 #define HDC_FLASH_CR_LOCK (1UL << 31)
 /* OPTR, RM0440 3.7.8 */
 #define HDC_FLASH_OPTR_DBANK (1UL << 22) /* 1: two banks of 2 KiB pages (factory default) */
+/* ECCR, RM0440 3.7.7 (bit positions cross-checked against libopencm3's stm32/g4/flash.h):
+ * the address of an ECC error as a byte offset within its bank (dual bank) or the array */
+#define HDC_FLASH_ECCR_ADDR_MASK 0x7FFFFUL  /* ADDR_ECC [18:0] */
+#define HDC_FLASH_ECCR_BK_ECC (1UL << 21)   /* the error is in bank 2 */
+#define HDC_FLASH_ECCR_SYSF_ECC (1UL << 22) /* the error is in system flash (ST's loader) */
+#define HDC_FLASH_ECCR_ECCCIE (1UL << 24)   /* interrupt on a corrected error (not used) */
+#define HDC_FLASH_ECCR_ECCC (1UL << 30)     /* single error corrected (rc_w1) */
+#define HDC_FLASH_ECCR_ECCD (1UL << 31)     /* double error detected: the NMI (rc_w1) */
 
 /* ---------------------------------------------------------------------------------------
  * Reset and clock control, RM0440 7.4 (RCC registers), map 7.4.33. */
@@ -269,6 +278,7 @@ typedef struct {
     uint32_t reserved6;            /* 0x8C */
     volatile uint32_t BDCR;        /* 0x90 */
     volatile uint32_t CSR;         /* 0x94 control/status (LSI, reset flags) */
+    volatile uint32_t CRRCR;       /* 0x98 clock recovery RC (HSI48, the RNG's clock) */
 } hdc_g4_rcc_regs;
 
 HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, PLLCFGR, 0x0C);
@@ -276,6 +286,7 @@ HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, AHB2ENR, 0x4C);
 HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, APB1ENR1, 0x58);
 HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CCIPR, 0x88);
 HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CSR, 0x94);
+HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CRRCR, 0x98);
 
 #define HDC_RCC_CR_HSION (1UL << 8)
 #define HDC_RCC_CR_HSIRDY (1UL << 10)
@@ -298,6 +309,8 @@ HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CSR, 0x94);
 #define HDC_RCC_PLLCFGR_PLLREN (1UL << 24)
 #define HDC_RCC_PLLCFGR_PLLR_POS 25U     /* 00: /2 */
 #define HDC_RCC_AHB2ENR_GPIOAEN (1UL << 0)
+#define HDC_RCC_AHB2ENR_RNGEN (1UL << 26)   /* RM0440 7.4.15 */
+#define HDC_RCC_APB1ENR1_RTCAPBEN (1UL << 10) /* RTC and TAMP bus clock (backup registers) */
 #define HDC_RCC_APB1ENR1_TIM6EN (1UL << 4)
 #define HDC_RCC_APB1ENR1_WWDGEN (1UL << 11) /* RM0440 7.4.17: WWDG bus clock */
 #define HDC_RCC_APB1ENR1_FDCANEN (1UL << 25)
@@ -310,6 +323,9 @@ HDC_G4_OFFSET_CHECK(hdc_g4_rcc_regs, CSR, 0x94);
 #define HDC_RCC_CSR_RMVF (1UL << 23)
 #define HDC_RCC_CSR_IWDGRSTF (1UL << 29)
 #define HDC_RCC_CSR_WWDGRSTF (1UL << 30)
+#define HDC_RCC_CCIPR_CLK48SEL_MASK (0x3UL << 26) /* 00: HSI48 (reset value), the RNG's clock */
+#define HDC_RCC_CRRCR_HSI48ON (1UL << 0)
+#define HDC_RCC_CRRCR_HSI48RDY (1UL << 1)
 
 /* ---------------------------------------------------------------------------------------
  * Power control, RM0440 6.4 (PWR registers). */
@@ -326,6 +342,7 @@ typedef struct {
 
 HDC_G4_OFFSET_CHECK(hdc_g4_pwr_regs, CR5, 0x80);
 #define HDC_PWR_SR2_VOSF (1UL << 10)
+#define HDC_PWR_CR1_DBP (1UL << 8)   /* backup domain (TAMP backup registers) write enable */
 #define HDC_PWR_CR5_R1MODE (1UL << 8)
 
 /* ---------------------------------------------------------------------------------------
@@ -416,5 +433,49 @@ HDC_G4_OFFSET_CHECK(hdc_g4_wwdg_regs, SR, 0x08);
 #define HDC_WWDG_WDGTB_MAX 7U
 /* WWDG_SR, RM0440 43.5.3 */
 #define HDC_WWDG_SR_EWIF (1UL << 0)
+
+/* ---------------------------------------------------------------------------------------
+ * True random number generator, RM0440 (RNG chapter; base 0x50060800 cross-checked against
+ * libopencm3's g4/memorymap.h). Clocked from HSI48 (RCC_CCIPR.CLK48SEL = 00, the reset
+ * value), bus clock RCC_AHB2ENR.RNGEN. */
+typedef struct {
+    volatile uint32_t CR;   /* 0x00 control: RNGEN, IE, CED */
+    volatile uint32_t SR;   /* 0x04 status: DRDY, CECS, SECS, CEIS, SEIS */
+    volatile uint32_t DR;   /* 0x08 data: one 32-bit random word per DRDY */
+} hdc_g4_rng_regs;
+
+HDC_G4_OFFSET_CHECK(hdc_g4_rng_regs, DR, 0x08);
+#define HDC_RNG_CR_RNGEN (1UL << 2)
+#define HDC_RNG_CR_IE (1UL << 3)
+#define HDC_RNG_CR_CED (1UL << 5)   /* 1 disables the clock error detection: kept 0 */
+#define HDC_RNG_SR_DRDY (1UL << 0)
+#define HDC_RNG_SR_CECS (1UL << 1)  /* clock error now */
+#define HDC_RNG_SR_SECS (1UL << 2)  /* seed error now (the noise source failed its check) */
+#define HDC_RNG_SR_CEIS (1UL << 5)  /* a clock error occurred (rc_w0) */
+#define HDC_RNG_SR_SEIS (1UL << 6)  /* a seed error occurred (rc_w0) */
+
+/* ---------------------------------------------------------------------------------------
+ * Tamper and backup registers, RM0440 (TAMP chapter; base 0x40002400 cross-checked against
+ * libopencm3's g4/memorymap.h): 32 backup registers
+ * in the backup domain. They keep their value across a system reset (SYSRESETREQ, a
+ * watchdog, NRST) and are cleared by a backup-domain reset or a tamper event; writes need
+ * PWR_CR1.DBP, reads and writes the RTCAPB bus clock. */
+typedef struct {
+    volatile uint32_t CR1;       /* 0x000 */
+    volatile uint32_t CR2;       /* 0x004 */
+    volatile uint32_t CR3;       /* 0x008 */
+    volatile uint32_t FLTCR;     /* 0x00C */
+    uint32_t reserved0[7];       /* 0x010-0x028 */
+    volatile uint32_t IER;       /* 0x02C */
+    volatile uint32_t SR;        /* 0x030 */
+    volatile uint32_t MISR;      /* 0x034 */
+    uint32_t reserved1;          /* 0x038 */
+    volatile uint32_t SCR;       /* 0x03C */
+    uint32_t reserved2[48];      /* 0x040-0x0FC */
+    volatile uint32_t BKPR[32];  /* 0x100 TAMP_BKP0R .. 0x17C TAMP_BKP31R */
+} hdc_g4_tamp_regs;
+
+HDC_G4_OFFSET_CHECK(hdc_g4_tamp_regs, SCR, 0x03C);
+HDC_G4_OFFSET_CHECK(hdc_g4_tamp_regs, BKPR, 0x100);
 
 #endif

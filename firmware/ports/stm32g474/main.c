@@ -1,4 +1,5 @@
-/* The STM32G474 drive image: board, FDCAN1, the drive application, the control loop.
+/* The STM32G474 drive application (linked for slot A or B, started by the bootloader):
+ * board, FDCAN1, the drive application with its UDS, the control loop.
  *
  * Interrupts only move data: FDCAN1_IT0 empties RX FIFO 0 into the driver's ring, TIM6
  * counts joint-timer updates. The drive itself runs in the main loop (drive_port.c), which
@@ -13,9 +14,14 @@
 
 #include "board.h"
 #include "drive_port.h"
+#include "drive_uds.h"
 #include "fdcan.h"
 #include "g4_flash.h"
 #include "startup.h"
+
+/* The start of this image's slot (its header area): slot_a.ld / slot_b.ld; only its
+ * address is used. */
+extern const uint32_t __hdc_slot_start;
 
 #ifndef HDC_G4_CYCLE_MASTER
 #define HDC_G4_CYCLE_MASTER 0
@@ -61,11 +67,17 @@ static void stop(void)
 
 int main(void)
 {
-    hdc_g4_drive_port port; /* ~19 KiB, in main's frame on the CCM SRAM stack (link.ld) */
+    hdc_g4_drive_port port; /* ~19 KiB, in main's frame on the CCM SRAM stack (sections.ld) */
     hdc_g4_flash flash;
     hdc_flash medium;
     const hdc_flash *store = NULL;
     hdc_fdcan_config can_cfg;
+    hdc_g4_drive_uds_setup uds;
+    uint16_t rx_ids[HDC_FDCAN_MAX_IDS];
+    const uint16_t *ids;
+    uint8_t n_drive;
+    uint8_t n_uds;
+    uint8_t i;
 
     (void)hdc_g4_clock_init();
     (void)hdc_g4_reset_by_watchdog();
@@ -82,7 +94,17 @@ int main(void)
                              &can_cfg.timing) != HDC_FDCAN_OK) {
         stop();
     }
-    can_cfg.std_ids = hdc_g4_drive_rx_ids(&can_cfg.std_id_count);
+    /* the drive's ids and the two UDS ids: nothing else reaches the loop */
+    ids = hdc_g4_drive_rx_ids(&n_drive);
+    for (i = 0U; (i < n_drive) && (i < (uint8_t)HDC_FDCAN_MAX_IDS); ++i) {
+        rx_ids[i] = ids[i];
+    }
+    ids = hdc_g4_uds_rx_ids(&n_uds);
+    for (i = 0U; (i < n_uds) && ((n_drive + i) < (uint8_t)HDC_FDCAN_MAX_IDS); ++i) {
+        rx_ids[n_drive + i] = ids[i];
+    }
+    can_cfg.std_ids = rx_ids;
+    can_cfg.std_id_count = (uint8_t)(n_drive + n_uds);
     can_cfg.disable_retransmission = false;
     if (hdc_fdcan_init(&g4_isr.can, hdc_g4_fdcan1(), hdc_g4_fdcan1_ram(), &can_cfg) != HDC_FDCAN_OK) {
         stop();
@@ -91,6 +113,18 @@ int main(void)
                                hdc_g4_wwdg_block(), HDC_G4_CYCLE_MASTER != 0) != HDC_OK) {
         stop();
     }
+    /* UDS: a drive that cannot serve it still drives (it is then flashed with an ST-LINK) */
+    uds.flash_regs = hdc_g4_flash_regs_block();
+    uds.flash_array = hdc_g4_flash_array();
+    uds.flash_poll_limit = FLASH_BUSY_POLLS;
+    uds.slot_base = (uint32_t)(uintptr_t)&__hdc_slot_start;
+    uds.backup.tamp = hdc_g4_tamp_block();
+    uds.backup.pwr = hdc_g4_pwr_block();
+    uds.backup.rcc = hdc_g4_rcc_block();
+    hdc_g4_device_uid(uds.uid);
+    uds.drive_active = NULL; /* the port's own (hdc_g4_drive_port_attach_uds) */
+    uds.ctx = NULL;
+    (void)hdc_g4_drive_port_attach_uds(&port, &uds);
     hdc_g4_irq_enable(HDC_G4_IRQ_FDCAN1_IT0, IRQ_PRIO_CAN);
     hdc_g4_irq_enable(HDC_G4_IRQ_TIM6_DAC, IRQ_PRIO_TIMER);
     if (!hdc_g4_joint_timer_start(hdc_g4_drive_port_timer_us(&port)) ||

@@ -1,9 +1,13 @@
-/* Reset and vector table of the STM32G474 drive image (Cortex-M4F), in C.
+/* Reset and vector table of the STM32G474 drive application (Cortex-M4F), in C.
  *
- * The reset handler grants the FPU first (CPACR, ARMv7-M B3.2.20): the core and the drive are
- * built with -mfloat-abi=hard and the first VFP instruction would fault otherwise. Then it
- * copies .data from flash, zeroes .bss (symbols from link.ld), points VTOR at the table and
- * calls main. There is no C library start-up (-nostartfiles): nothing here needs one.
+ * The application is linked for a slot (slot_a.ld, slot_b.ld): the bootloader starts it by a
+ * system reset and, first thing after it, loads MSP and PC from the slot's table (boot_startup.c),
+ * so this reset handler sees the part in its reset state. It grants the FPU first (CPACR,
+ * ARMv7-M B3.2.20): the core and the drive are built with -mfloat-abi=hard and the first VFP
+ * instruction would fault otherwise. Then it copies .data from flash, zeroes .bss (symbols
+ * from sections.ld), points VTOR at its own table (wherever this image was linked: slot
+ * A + 0x200 or slot B + 0x200) and calls main. There is no C library start-up
+ * (-nostartfiles): nothing here needs one.
  *
  * Every vector this image does not use goes to hdc_g4_default_handler: a fault or an
  * unexpected interrupt takes the node off the bus and stops; the independent watchdog
@@ -23,53 +27,12 @@ extern uint32_t __hdc_stack_top[];
 #define SCB_VTOR (*(volatile uint32_t *)0xE000ED08UL)
 #define SCB_CPACR (*(volatile uint32_t *)0xE000ED88UL)
 
-void hdc_g4_reset_handler(void)
-{
-    uint32_t *src = __hdc_data_load;
-    uint32_t *dst = __hdc_data_start;
-    SCB_CPACR |= (0xFUL << 20); /* CP10, CP11 full access */
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
-    while (dst < __hdc_data_end) {
-        *dst = *src;
-        ++dst;
-        ++src;
-    }
-    dst = __hdc_bss_start;
-    while (dst < __hdc_bss_end) {
-        *dst = 0U;
-        ++dst;
-    }
-    SCB_VTOR = HDC_G4_FLASH_ADDR; /* the table is at the start of flash (link.ld) */
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
-    (void)main();
-    hdc_g4_default_handler();
-}
-
-void hdc_g4_default_handler(void)
-{
-    hdc_g4_irq_disable_all();
-    hdc_g4_can_silence();
-    for (;;) {
-    }
-}
-
-typedef void (*hdc_g4_handler)(void);
-
-/* The table as a struct, so that the stack pointer (an object address) and the handlers
- * (function addresses) keep their own types: no pointer casts in ISO C. 16 system entries
- * (the first is the stack), then the 102 interrupts of RM0440 table 97. */
-typedef struct {
-    uint32_t *initial_sp;
-    hdc_g4_handler system[15];
-    hdc_g4_handler irq[HDC_G4_IRQ_COUNT];
-} hdc_g4_vector_table;
-
 #define D1 hdc_g4_default_handler
 #define D2 D1, D1
 #define D5 D2, D2, D1
 #define D10 D5, D5
 
-/* Named by link.ld only (KEEP(*(.vectors))): its one declaration is here. */
+/* Named by sections.ld only (KEEP(*(.vectors))): its one declaration is here. */
 extern const hdc_g4_vector_table hdc_g4_vectors;
 
 __attribute__((section(".vectors"), used))
@@ -77,7 +40,7 @@ const hdc_g4_vector_table hdc_g4_vectors = {
     __hdc_stack_top,
     {
         hdc_g4_reset_handler, /* Reset */
-        D1,                   /* NMI (also flash ECC double error, RM0440 3.3.9) */
+        hdc_g4_nmi_handler,   /* NMI: a flash ECC double error of the ECC-safe load (g4_flash.h) */
         D1,                   /* HardFault */
         D1,                   /* MemManage */
         D1,                   /* BusFault (a stack overflow below CCM SRAM ends here) */
@@ -98,3 +61,25 @@ const hdc_g4_vector_table hdc_g4_vectors = {
         D10, D10, D10, D10, D5, D2  /* 55..101 */
     }
 };
+
+void hdc_g4_reset_handler(void)
+{
+    uint32_t *src = __hdc_data_load;
+    uint32_t *dst = __hdc_data_start;
+    SCB_CPACR |= (0xFUL << 20); /* CP10, CP11 full access */
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    while (dst < __hdc_data_end) {
+        *dst = *src;
+        ++dst;
+        ++src;
+    }
+    dst = __hdc_bss_start;
+    while (dst < __hdc_bss_end) {
+        *dst = 0U;
+        ++dst;
+    }
+    SCB_VTOR = (uint32_t)(uintptr_t)&__hdc_vectors_start; /* this image's table */
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    (void)main();
+    hdc_g4_default_handler();
+}
