@@ -35,24 +35,28 @@ class ArmSizes:
     core_text: int          # the control core's code, bytes
     application_text: int   # protocol, drive application and store
     data_bss: int           # of both (the firmware keeps its state in the port's structs)
-    flash: int              # the STM32G474 image
-    flash_total: int
+    flash: int              # the STM32G474 application, as linked for slot A
+    flash_total: int        # a slot's payload budget
     ram: int
     ram_total: int
     stack: int
+    boot: int               # the STM32G474 bootloader (boot info block included)
+    boot_total: int
 
 
 def parse_arm_sizes(output: str) -> ArmSizes:
-    """The figures of `make firmware-arm`'s output (arm-none-eabi-size -t, the image budget)."""
+    """The figures of `make firmware-arm`'s output (arm-none-eabi-size -t, the image budgets)."""
     totals = re.findall(r"^\s*(\d+)\s+(\d+)\s+(\d+)\s+\d+\s+[0-9a-f]+\s+\(TOTALS\)$", output, re.M)
-    flash = re.search(r"flash (\d+) of (\d+) bytes", output)
-    ram = re.search(r"RAM\s+(\d+) of (\d+) bytes.*stack (\d+)", output)
-    if len(totals) != 2 or flash is None or ram is None:
-        raise ValueError("`make firmware-arm` printed no size totals or image budget: "
+    flash = re.search(r"slot A payload\s+0x[0-9A-Fa-f]+\s+(\d+)\s+(\d+)", output)
+    ram = re.search(r"slot A payload.*\n\s*RAM\s+(\d+) of (\d+) bytes.*stack (\d+)", output)
+    boot = re.search(r"bootloader total\s+0x[0-9A-Fa-f]+\s+(\d+)\s+(\d+)", output)
+    if len(totals) != 2 or flash is None or ram is None or boot is None:
+        raise ValueError("`make firmware-arm` printed no size totals or image budgets: "
                          f"got\n{output[-2000:]}")
     (core, d1, b1), (app, d2, b2) = ((int(x) for x in t) for t in totals)
-    return ArmSizes(core, app, d1 + b1 + d2 + b2, int(flash.group(1)), int(flash.group(2)),
-                    int(ram.group(1)), int(ram.group(2)), int(ram.group(3)))
+    return ArmSizes(core, app, d1 + b1 + d2 + b2, int(flash.group(2)), int(flash.group(1)),
+                    int(ram.group(1)), int(ram.group(2)), int(ram.group(3)),
+                    int(boot.group(2)), int(boot.group(1)))
 
 
 def measure_arm_sizes() -> ArmSizes:
@@ -67,11 +71,12 @@ def arm_text(s: ArmSizes) -> str:
     data = "no data or bss" if s.data_bss == 0 else f"{s.data_bss:,} B of data and bss"
     return (f"Cortex-M4F sizes (`make firmware-arm`): control core {s.core_text:,} B of code; "
             f"protocol, drive application and store {s.application_text:,} B; {data} (all "
-            "state lives in structs the port owns). The STM32G474 image: "
-            f"{s.flash:,} B of flash ({100.0 * s.flash / s.flash_total:.1f} % of "
-            f"{s.flash_total // 1024} KiB), {s.ram:,} B of RAM "
-            f"({100.0 * s.ram / s.ram_total:.1f} % of {s.ram_total // 1024} KiB, of which "
-            f"{s.stack // 1024} KiB is the stack in CCM SRAM; no heap).\n")
+            "state lives in structs the port owns). The STM32G474 application: "
+            f"{s.flash:,} B of a slot's {s.flash_total:,} B ({100.0 * s.flash / s.flash_total:.1f} %), "
+            f"{s.ram:,} B of RAM ({100.0 * s.ram / s.ram_total:.1f} % of "
+            f"{s.ram_total // 1024} KiB, of which {s.stack // 1024} KiB is the stack in CCM SRAM; "
+            f"no heap); its bootloader: {s.boot:,} B of {s.boot_total:,} B "
+            f"({100.0 * s.boot / s.boot_total:.1f} %).\n")
 
 
 def oneshot_text(figure: str) -> str:

@@ -25,9 +25,14 @@ def _figures():
 
 
 def test_the_size_parser_reads_make_firmware_arm_s_output():
-    out = """STM32G474 drive image build/stm32g474/drive.elf:
-  flash 38752 of 524288 bytes (7.4 %; the last 8192 are the parameter store, the image may use 516096)
-  RAM   33100 of 131072 bytes (25.3 %): data 0 + bss 332 in SRAM1+SRAM2 (98304), stack 32768 = all of CCM SRAM
+    out = """STM32G474 bootloader build/stm32g474/boot.elf (boot-1.0.0+afbead6):
+  region                 address     size    used    free
+  bootloader total       0x08000000   49152   44176  (89.9 %)
+  RAM 33100 of 131072 bytes: data 0 + bss 332, stack 32768 = all of CCM SRAM
+STM32G474 drive image, slot A (build/stm32g474/drive_a.elf):
+  region                 address     size    used    free
+  slot A payload         0x0800C200  212480   47660  164820  (22.4 %)
+  RAM 33000 of 131072 bytes: data 0 + bss 232 in SRAM1+SRAM2 (98304), stack 32768 = all of CCM SRAM
    text	   data	    bss	    dec	    hex	filename
   11262	      0	      0	  11262	   2bfe	(TOTALS)
    text	   data	    bss	    dec	    hex	filename
@@ -35,11 +40,12 @@ def test_the_size_parser_reads_make_firmware_arm_s_output():
 """
     f = _figures()
     s = f.parse_arm_sizes(out)
-    assert (s.core_text, s.application_text, s.data_bss, s.flash, s.ram, s.stack) == (
-        11262, 29642, 12, 38752, 33100, 32768)
+    assert (s.core_text, s.application_text, s.data_bss, s.flash, s.ram, s.stack, s.boot) == (
+        11262, 29642, 12, 47660, 33000, 32768, 44176)     # RAM: the application's, not the bootloader's
     text = f.arm_text(s)
     assert "control core 11,262 B" in text and "29,642 B" in text and "12 B of data" in text
-    assert "38,752 B of flash (7.4 % of 512 KiB)" in text and "33,100 B of RAM (25.3 %" in text
+    assert "47,660 B of a slot's 212,480 B (22.4 %)" in text and "33,000 B of RAM (25.2 %" in text
+    assert "bootloader: 44,176 B of 49,152 B (89.9 %)" in text
     with pytest.raises(ValueError, match="no size totals"):
         f.parse_arm_sizes("make: nothing to be done")
 
