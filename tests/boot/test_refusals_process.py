@@ -13,8 +13,10 @@ ECU reset must bring N back (F189).
 """
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
@@ -123,6 +125,22 @@ def test_a_bad_image_is_refused_with_its_nrc_and_the_old_image_runs_on(
         assert (decision["boot"], decision["slots"]["B"]["candidate"]) == ("A", False)
 
 
+def _arm_once_the_plant_runs(drive: Any, timeout_s: float = 120.0) -> None:
+    """ARM, again until it is taken: the drive refuses ARM until the plant node's joint frames
+    reach it (two that agree, issue 17), and on a loaded machine the plant node starts later
+    than this test; timeout_s only guards against a hang."""
+    from host.drive_client import DriveError
+    deadline = time.monotonic() + timeout_s
+    while True:
+        drive.command("ARM")
+        try:
+            drive.wait_state("ARMED", timeout=2.0)
+            return
+        except DriveError:
+            if time.monotonic() > deadline:
+                raise
+
+
 def test_an_armed_drive_refuses_to_leave_for_a_diagnostic_request(tmp_path: Path) -> None:
     """DSC 02 and ECUReset are refused 0x22 while the drive is ARMED (or RUNNING): it stays
     in its state and process; once disarmed, DSC 02 takes it to the bootloader."""
@@ -136,8 +154,7 @@ def test_an_armed_drive_refuses_to_leave_for_a_diagnostic_request(tmp_path: Path
         try:
             with client_for(bench) as client:
                 assert await_application(client)[0] == OLD
-                drive.command("ARM")
-                assert drive.wait_state("ARMED", timeout=30.0) == "ARMED"
+                _arm_once_the_plant_runs(drive)
                 f = flasher_for(client, bench)
                 for step, call in (("programming", f.enter_programming), ("reset", f.reset)):
                     with pytest.raises(FlashError) as refused:
