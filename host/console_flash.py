@@ -70,10 +70,9 @@ def do_flash(console: Any, line: str) -> None:
     path, wait, timeout, key_path = _parse(line)
     images = image.read_images(path)
     service_key = _service_key(key_path)
-    notifier = getattr(console.client, "_notifier", None)   # the console's only bus reader
     console.say(f"flashing {path} ({', '.join('slot ' + image.slot_name(s) for s in sorted(images))})")
     try:
-        with uds_link.open_client(console.conn.bus, notifier, service_key=service_key) as client:
+        with uds_link.open_client(console.conn.bus, console.client.notifier, service_key=service_key) as client:
             flasher = Flasher(client, progress=TextProgress(console.stdout))
             before = flasher.identify()
             console.say(f"  drive: {before.version or '(bootloader, no image running)'}, "
@@ -94,10 +93,5 @@ def do_flash(console: Any, line: str) -> None:
         return
     try:
         console.client.check_table()      # the drive application is back on the bus
-    except Exception:  # noqa: BLE001 - a report, not a step of the update
-        pass
-
-
-def complete_flash(console: Any, text: str, *_: Any) -> list[str]:
-    from .console import _files
-    return _files(text)
+    except Exception as e:  # noqa: BLE001 - a report, not a step of the update
+        console.say(f"  after the update, the parameter table check: {e}")

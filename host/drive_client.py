@@ -130,6 +130,12 @@ class DriveClient:
         self.decode_all = False   # set while a view needs the joint frames (the monitor)
         self._notifier = can.Notifier(bus, [self._on_message], timeout=0.05)
 
+    @property
+    def notifier(self) -> can.Notifier:
+        """The one reader of this client's bus: whatever else must read the same bus (the
+        flasher's ISO-TP) listens on it rather than calling recv() and stealing frames."""
+        return self._notifier
+
     # ------------------------------------------------------------ receiving
     def add_listener(self, fn: FrameListener) -> None:
         self._listeners.append(fn)

@@ -170,6 +170,13 @@ def request_download(b: Bench, address: int, size: int) -> Any:
     return b.client.request_download(MemoryLocation(address, size, address_format=32, memorysize_format=32))
 
 
+def open_download(b: Bench, size: int, address: int = SLOT_B) -> None:
+    """Unlocked, the slot erased and a download of `size` bytes to it announced."""
+    unlock(b)
+    erase(b, address, size)
+    request_download(b, address, size)
+
+
 def blocks(img: bytes, size: int = bootcore.BLOCK) -> list[bytes]:
     return [img[i:i + size] for i in range(0, len(img), size)]
 
@@ -180,9 +187,7 @@ def send_blocks(b: Bench, parts: list[bytes], first_counter: int = 1) -> None:
 
 
 def update(b: Bench, img: bytes, address: int = SLOT_B) -> None:
-    unlock(b)
-    erase(b, address, len(img))
-    request_download(b, address, len(img))
+    open_download(b, len(img), address)
     send_blocks(b, blocks(img))
     b.client.request_transfer_exit()
 
@@ -230,9 +235,7 @@ def test_tampered_payload_is_refused_0x72_at_transfer_exit(boot, medium, keyset)
     img = bytearray(new_image(keyset))
     img[bootcore.BLOCK + 100] ^= 0x01           # one payload byte, after signing
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, blocks(bytes(img)))
         assert b.nrc(b.client.request_transfer_exit) == 0x72
         assert read(b, dids.BOOT_STATE).last_refusal == image.Reason.HASH
@@ -256,9 +259,7 @@ def test_a_foreign_or_forged_header_is_refused_0x31_at_the_first_block(boot, med
         img = new_image(keyset)
     size = len(img) + (bootcore.BLOCK if what == "length" else 0)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, size)
-        request_download(b, SLOT_B, size)
+        open_download(b, size)
         assert b.nrc(lambda: b.client.transfer_data(1, img[:bootcore.BLOCK])) == 0x31
         # the download is over: nothing more is taken
         assert b.nrc(lambda: b.client.transfer_data(2, img[bootcore.BLOCK:2 * bootcore.BLOCK])) == 0x24
@@ -270,9 +271,7 @@ def test_a_truncated_transfer_is_refused_0x24_and_the_download_stays_open(boot, 
     img = new_image(keyset)
     parts = blocks(img)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, parts[:2])
         assert b.nrc(b.client.request_transfer_exit) == 0x24
         send_blocks(b, parts[2:], first_counter=3)
@@ -284,9 +283,7 @@ def test_a_truncated_transfer_is_refused_0x24_and_the_download_stays_open(boot, 
 def test_a_truncated_transfer_never_installs(boot, medium, keyset) -> None:
     img = new_image(keyset)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, blocks(img)[:2])
         assert b.nrc(b.client.request_transfer_exit) == 0x24
         b.client.ecu_reset(1)
@@ -297,9 +294,7 @@ def test_an_out_of_order_block_is_refused_0x73_and_the_download_stays_open(boot,
     img = new_image(keyset)
     parts = blocks(img)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         assert b.nrc(lambda: b.client.transfer_data(0, parts[0])) == 0x73   # counters start at 1
         assert b.nrc(lambda: b.client.transfer_data(2, parts[0])) == 0x73
         b.client.transfer_data(1, parts[0])
@@ -327,9 +322,7 @@ def test_a_repeated_block_is_answered_positively_without_a_second_write(boot, me
     img = new_image(keyset)
     parts = blocks(img)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, parts[:2])
         programs = medium.rf.programs
         received = b.drive.core.update.received
@@ -353,9 +346,7 @@ def test_the_block_counter_wraps_from_0xff_to_0x00(boot, medium, keyset) -> None
     parts = blocks(img, 200)                                   # 303 blocks
     assert len(parts) > 256
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, parts[:255])                            # counters 1..255
         assert b.nrc(lambda: b.client.transfer_data(1, parts[255])) == 0x73   # not 0x01 after 0xFF
         b.client.transfer_data(0x00, parts[255])
@@ -388,9 +379,7 @@ def test_more_data_than_announced_is_0x71_and_ends_the_download(boot, medium, ke
     img = new_image(keyset)
     parts = blocks(img)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, parts)
         assert b.nrc(lambda: b.client.transfer_data(len(parts) + 1, b"\x00" * 16)) == 0x71
         assert b.nrc(b.client.request_transfer_exit) == 0x24
@@ -534,9 +523,7 @@ def test_check_routine_reports_the_targets_classification(boot, medium, keyset) 
     with bench(boot, medium, keyset) as b:
         b.client.change_session(2)
         assert b.client.start_routine(CHECK).service_data.routine_status_record == bytes([image.Reason.EMPTY])
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, blocks(img))
         b.client.request_transfer_exit()
         assert b.client.start_routine(CHECK).service_data.routine_status_record == bytes([0])
@@ -557,9 +544,7 @@ def test_the_session_answer_carries_p2_and_p2_star(boot, medium, keyset) -> None
 def test_s3_returns_to_default_relocks_and_aborts_the_download(boot, medium, keyset) -> None:
     img = new_image(keyset)
     with bench(boot, medium, keyset) as b:
-        unlock(b)
-        erase(b, SLOT_B, len(img))
-        request_download(b, SLOT_B, len(img))
+        open_download(b, len(img))
         send_blocks(b, blocks(img)[:2])
         b.pump.advance(4999)
         assert b.drive.session == 2 and b.drive.timeouts == 0

@@ -12,9 +12,6 @@ from __future__ import annotations
 
 import re
 import socket
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import can
@@ -24,50 +21,18 @@ from hil.bench.boot_bench import BOOT_BINARY
 from hil.bench.vcan import Candump
 from host.flash import dids, keys, uds_link
 from host.flash.flasher import Flasher
+from protocol.dbc import load_database
 from tests.boot.process_bench import image_path, images, write_factory
-from tests.console.tmux_console import REPO, TmuxConsole, console_env_ok
+from tests.console.tmux_console import TmuxConsole, console_env_ok
+from tests.vcan.node_process import NodeProcess, await_frame, plant_node
 
 SLOW = 10.0   # the VM runs Python about ten times slower than the host
 DRIVE_ARGS = ["--sync-watchdog-ms", "0"]
+TORQUE_CMD_ID = load_database().get_message_by_name("TORQUE_CMD").frame_id
 
 
-class Process:
-    def __init__(self, argv: list[str], log: Path) -> None:
-        self.log = log.open("w")
-        self.proc = subprocess.Popen(argv, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT)
-        time.sleep(0.5)
-        if self.proc.poll() is not None:
-            raise RuntimeError(f"{argv[0]} exited at start: {log.read_text()}")
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        self.log.close()
-
-
-def await_cycling(channel: str, procs: dict[str, Process], timeout_s: float = 300.0) -> None:
-    """Until the drive answers the plant's SYNC with a TORQUE_CMD (0x180): both are up.
-    A hang guard, not a measurement."""
-    bus = can.Bus(interface="socketcan", channel=channel)
-    try:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            msg = bus.recv(timeout=1.0)
-            if msg is not None and msg.arbitration_id == 0x180:
-                return
-            dead = [name for name, p in procs.items() if p.proc.poll() is not None]
-            assert not dead, f"{dead} exited: {[p.log.name for p in procs.values()]}"
-        raise AssertionError(f"no TORQUE_CMD on {channel} within {timeout_s:.0f} s")
-    finally:
-        bus.shutdown()
-
-
-def _boot(channel: str, flash: Path, log: Path, extra: list[str]) -> Process:
-    return Process([str(BOOT_BINARY), "--interface", channel, "--flash", str(flash), "--",
+def _boot(channel: str, flash: Path, log: Path, extra: list[str]) -> NodeProcess:
+    return NodeProcess([str(BOOT_BINARY), "--interface", channel, "--flash", str(flash), "--",
                     *DRIVE_ARGS, *extra], log)
 
 
@@ -81,10 +46,8 @@ def test_hdcon_flash_updates_the_running_drive_from_n_to_n1_over_vcan(channel: s
     n1 = image_path("drive_n1")
     procs = {"boot": _boot(channel, flash, tmp_path / "boot.log",
                            ["--store", str(tmp_path / "store.bin")])}
-    procs["plant"] = Process([sys.executable, "-m", "hil.bench.plant_node", "--interface",
-                              "socketcan", "--channel", channel, "--reply-timeout", "0.5"],
-                             tmp_path / "plant.log")
-    await_cycling(channel, procs)      # the plant's Python may take long to start in the VM
+    procs["plant"] = plant_node(channel, tmp_path / "plant.log")
+    await_frame(channel, TORQUE_CMD_ID, procs)   # the plant's Python starts slowly in the VM
     console = TmuxConsole(["--interface", "socketcan", "--channel", channel], tmp_path / "home",
                           slow=SLOW)
     try:

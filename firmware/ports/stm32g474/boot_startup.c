@@ -20,17 +20,6 @@
 #include "g4_mailbox.h"
 #include "startup.h"
 
-extern uint32_t __hdc_data_load[];
-extern uint32_t __hdc_data_start[];
-extern uint32_t __hdc_data_end[];
-extern uint32_t __hdc_bss_start[];
-extern uint32_t __hdc_bss_end[];
-extern uint32_t __hdc_stack_top[];
-
-#define SCB_VTOR (*(volatile uint32_t *)0xE000ED08UL)
-#define SCB_CPACR (*(volatile uint32_t *)0xE000ED88UL)
-#define CPACR_CP10_CP11 (0xFUL << 20)
-
 void hdc_g4_boot_reset_handler(void);
 
 #define D1 hdc_g4_default_handler
@@ -72,8 +61,8 @@ const hdc_g4_vector_table hdc_g4_boot_vectors = {
  * the old stack in between. Does not return. */
 static void jump_to(const hdc_g4_jump *j)
 {
-    SCB_CPACR &= ~CPACR_CP10_CP11; /* back to the reset value: the application grants it */
-    SCB_VTOR = j->vtor;
+    HDC_G4_SCB_CPACR &= ~HDC_G4_CPACR_CP10_CP11; /* the reset value: the application grants it */
+    HDC_G4_SCB_VTOR = j->vtor;
     __asm__ volatile("dsb\n\tisb\n\tmsr msp, %0\n\tbx %1" : : "r"(j->msp), "r"(j->pc) : "memory");
     for (;;) {
     }
@@ -85,10 +74,7 @@ void hdc_g4_boot_reset_handler(void)
     hdc_g4_jump jump;
     hdc_g4_mailbox_command cmd;
     bool jump_ok = false;
-    uint32_t *src = __hdc_data_load;
-    uint32_t *dst = __hdc_data_start;
-    SCB_CPACR |= CPACR_CP10_CP11;
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    hdc_g4_grant_fpu();
     /* no .data, no .bss yet: only locals and constants from here to the jump */
     backup.tamp = hdc_g4_tamp_block();
     backup.pwr = hdc_g4_pwr_block();
@@ -97,18 +83,7 @@ void hdc_g4_boot_reset_handler(void)
     if (jump_ok) {
         jump_to(&jump);
     }
-    while (dst < __hdc_data_end) {
-        *dst = *src;
-        ++dst;
-        ++src;
-    }
-    dst = __hdc_bss_start;
-    while (dst < __hdc_bss_end) {
-        *dst = 0U;
-        ++dst;
-    }
-    SCB_VTOR = (uint32_t)(uintptr_t)&__hdc_vectors_start;
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    hdc_g4_start_c_runtime();
     hdc_g4_boot_main(cmd == HDC_G4_MAILBOX_PROGRAMMING);
     hdc_g4_default_handler();
 }

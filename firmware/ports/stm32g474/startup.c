@@ -17,16 +17,6 @@
 #include "board.h"
 #include "startup.h"
 
-extern uint32_t __hdc_data_load[];
-extern uint32_t __hdc_data_start[];
-extern uint32_t __hdc_data_end[];
-extern uint32_t __hdc_bss_start[];
-extern uint32_t __hdc_bss_end[];
-extern uint32_t __hdc_stack_top[];
-
-#define SCB_VTOR (*(volatile uint32_t *)0xE000ED08UL)
-#define SCB_CPACR (*(volatile uint32_t *)0xE000ED88UL)
-
 #define D1 hdc_g4_default_handler
 #define D2 D1, D1
 #define D5 D2, D2, D1
@@ -64,22 +54,8 @@ const hdc_g4_vector_table hdc_g4_vectors = {
 
 void hdc_g4_reset_handler(void)
 {
-    uint32_t *src = __hdc_data_load;
-    uint32_t *dst = __hdc_data_start;
-    SCB_CPACR |= (0xFUL << 20); /* CP10, CP11 full access */
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
-    while (dst < __hdc_data_end) {
-        *dst = *src;
-        ++dst;
-        ++src;
-    }
-    dst = __hdc_bss_start;
-    while (dst < __hdc_bss_end) {
-        *dst = 0U;
-        ++dst;
-    }
-    SCB_VTOR = (uint32_t)(uintptr_t)&__hdc_vectors_start; /* this image's table */
-    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    hdc_g4_grant_fpu();
+    hdc_g4_start_c_runtime();
     (void)main();
     hdc_g4_default_handler();
 }
