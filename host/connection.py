@@ -98,10 +98,52 @@ def python_can_config() -> tuple[dict[str, Any], str] | None:
     return config, source
 
 
+def _open_boot_loopback(flash: Path, *, scenario: Path | None, store: Path | None,
+                        speed: float) -> Connection:
+    """hdc-boot as a process on the flash file, bridged to a virtual bus with the plant node:
+    the drive as on a board, updatable with `flash`. A missing flash file gets the factory
+    image (build/native/drive.hdcimg) in slot A, as openocd gives a new board."""
+    from hil.bench.boot_bench import BootBenchError, powered_drive
+    from hil.bench.loopback import REPLY_TIMEOUT_S
+    from hil.scenario import DEFAULT_SCENARIO
+    from host.flash import factory
+    from host.flash.image import ImageError
+    if not flash.exists():
+        source = factory.NATIVE_IMAGE
+        if not source.exists():
+            raise ConnectionProblem(f"{flash} does not exist and {source}, the factory image "
+                                    "to start it from, is not built: run `make native-images`")
+        try:
+            factory.write_flash_file(flash, bytes(factory.factory_flash(
+                factory.image_for_slot(source, 0), slot=0)))
+        except (ImageError, OSError) as e:
+            raise ConnectionProblem(f"cannot write the factory flash {flash}: {e}") from e
+    lock = StoreLock(store) if store is not None else None
+    try:
+        bench = powered_drive(flash, log=flash.with_name(flash.name + ".log"),
+                              scenario=scenario or DEFAULT_SCENARIO, store=store, speed=speed,
+                              reply_timeout_s=REPLY_TIMEOUT_S)
+    except BootBenchError as e:
+        if lock is not None:
+            lock.release()
+        raise ConnectionProblem(str(e)) from e
+    except BaseException:
+        if lock is not None:
+            lock.release()
+        raise
+    where = f"store {store}" if store else "no parameter store"
+    return Connection(bench.connect(), f"loopback bench with bootloader (hdc-boot on {flash}, "
+                      f"{where}; its log {bench.log_path})", bench, store_lock=lock)
+
+
 def open_connection(interface: str, channel: str | None, *, bitrate: int = 1_000_000,
                     scenario: Path | None = None, store: Path | None = None,
-                    speed: float = 1.0, extra: dict[str, Any] | None = None) -> Connection:
-    """extra: more keyword arguments for can.Bus (from python-can's configuration)."""
+                    speed: float = 1.0, boot_flash: Path | None = None,
+                    extra: dict[str, Any] | None = None) -> Connection:
+    """extra: more keyword arguments for can.Bus (from python-can's configuration).
+    boot_flash: the loopback drive under its bootloader (hdc-boot on this flash file)."""
+    if interface == LOOPBACK and boot_flash is not None:
+        return _open_boot_loopback(boot_flash, scenario=scenario, store=store, speed=speed)
     if interface == LOOPBACK:
         from hil.bench.loopback import LoopbackBench, StoreError
         from hil.scenario import DEFAULT_SCENARIO

@@ -96,12 +96,14 @@ class Console(cmd.Cmd):
     intro = ""
     prompt = "hdcon> "
 
-    def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO = sys.stdout,
+    def __init__(self, conn: Connection, scenario: Path, *, stdout: TextIO | None = None,
                  stderr: TextIO | None = None, loaded: Any = None,
                  json_output: bool = False) -> None:
         """scenario: the task file (`run`'s default); loaded: it already read, if the caller has.
+        stdout: default sys.stdout as it is now (not as it was at import: a redirect holds);
         stderr: where the banner, notes and errors go (default: stdout, as in one terminal);
         json_output: get, list, status and `run result` print JSON on stdout."""
+        stdout = stdout if stdout is not None else sys.stdout
         super().__init__(stdout=stdout)
         self.err = stderr if stderr is not None else stdout
         self.json_output = json_output
@@ -1156,6 +1158,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--store", type=Path, default=DEFAULT_STORE,
                    help=f"loopback: the drive's parameter store file (default {DEFAULT_STORE})")
     p.add_argument("--speed", type=float, default=1.0, help="loopback: at most this x real time")
+    p.add_argument("--boot-flash", type=Path, default=None, metavar="FLASH_FILE",
+                   help="loopback: run the drive as a board does, under its bootloader: "
+                        "hdc-boot on this flash file (created with build/native/drive.hdcimg "
+                        "in slot A if missing), so that `flash IMAGE` updates it")
     p.add_argument("--json", action="store_true",
                    help="get, list, status and `run result` print one JSON document each")
     p.add_argument("--version", action="version", version=version_text(),
@@ -1213,6 +1219,11 @@ def main(argv: list[str] | None = None) -> int:
     if not args.speed > 0:
         print("hdcon: --speed must be > 0 (1 = real time)", file=sys.stderr)
         return 2
+    if args.boot_flash is not None and args.interface != LOOPBACK:
+        print(f"hdcon: --boot-flash is the loopback bench's (hdc-boot on a flash file here); "
+              f"on {args.interface} the drive's own flash is flashed: drop --boot-flash",
+              file=sys.stderr)
+        return 2
     if args.interface == "socketcan" and args.channel is None:
         args.channel = "vcan0"
     try:
@@ -1223,7 +1234,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         conn = open_connection(args.interface, args.channel, bitrate=args.bitrate,
                                scenario=args.scenario, store=args.store, speed=args.speed,
-                               extra=extra)
+                               boot_flash=args.boot_flash, extra=extra)
     except ConnectionProblem as e:
         print(f"hdcon: {e}", file=sys.stderr)
         return 2

@@ -68,6 +68,13 @@ def do_flash(console: Any, line: str) -> None:
     refusal leaves the running image as it was. The unlock key is $HDC_SERVICE_KEY, else the
     development key (tools/keys/dev, NOT FOR PRODUCTION)."""
     path, wait, timeout, key_path = _parse(line)
+    from hil.bench.loopback import LoopbackBench
+    if isinstance(console.conn.bench, LoopbackBench):
+        from .console import UsageError
+        raise UsageError("the loopback bench's drive runs inside this console, with no "
+                         "bootloader to take an image: start the console with `--interface "
+                         "loopback --boot-flash FLASH_FILE` (hdc-boot on a flash file, as on a "
+                         "board), or connect to a drive on a bus")
     images = image.read_images(path)
     service_key = _service_key(key_path)
     console.say(f"flashing {path} ({', '.join('slot ' + image.slot_name(s) for s in sorted(images))})")

@@ -37,11 +37,15 @@ import can
 from hil.bench.frame_pipe import FramePipeBus, socketpair
 from hil.bench.plant_node import PlantNode
 from hil.scenario import DEFAULT_SCENARIO, load_scenario
+from protocol.dbc import load_database
 
 REPO = Path(__file__).resolve().parents[2]
 BOOT_BINARY = REPO / "build" / "native" / "hdc-boot"
 TEST_IMAGES = REPO / "build" / "native" / "test-images"
 _channels = itertools.count()
+# what only the drive sends: its torque answer and status (the plant sends SYNC and the rest)
+DRIVE_FRAME_IDS = frozenset(load_database().get_message_by_name(name).frame_id
+                            for name in ("TORQUE_CMD", "DRIVE_STATUS"))
 
 
 class BootBenchError(RuntimeError):
@@ -215,6 +219,25 @@ class BootBench:
             self.plant.stop()
             self.plant = None
 
+    def await_answer(self, timeout_s: float = 10.0) -> bool:
+        """Until the drive sends a frame, or its process ends (BootBenchError with the log).
+        False if neither happened within timeout_s (a loaded machine: the caller's own
+        timeouts say more)."""
+        bus = can.Bus(interface="virtual", channel=self.channel, receive_own_messages=False)
+        try:
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                if not self.alive:
+                    tail = "\n".join(self.log_text().splitlines()[-5:])
+                    raise BootBenchError(f"the drive's process ended at start ({self.log_path}):"
+                                         f"\n{tail}")
+                msg = bus.recv(timeout=0.1)
+                if msg is not None and msg.arbitration_id in DRIVE_FRAME_IDS:
+                    return True
+            return False
+        finally:
+            bus.shutdown()
+
     # ------------------------------------------------------------------ inspection
     def decide(self) -> dict[str, Any]:
         """What a power-on would decide now (hdc-boot --decide-only; writes nothing)."""
@@ -246,8 +269,45 @@ class BootBench:
             self._log.close()
             self._log = None
 
+    stop = close   # as hil.bench.loopback.LoopbackBench, for the console's Connection
+
     def __enter__(self) -> BootBench:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def powered_drive(flash: Path, *, log: Path, scenario: Path = DEFAULT_SCENARIO,
+                  store: Path | None = None, speed: float = 50.0,
+                  reply_timeout_s: float = 0.05) -> BootBench:
+    """A drive with its bootloader on this machine, powered on: hdc-boot on `flash` and the
+    plant node of `scenario` as the cycle master (`hdcon --boot-flash`, `python -m host.flash
+    --bench`). The image it boots gets the scenario's configuration (written beside the log,
+    in this build's format: an image built from other sources refuses it and says so in the
+    log), the parameter store `store` if given, and no SYNC watchdog: the Python plant is not
+    real time, and a stall of it is a paused bench, not a lost master. Close it when done.
+    BootBenchError if the drive's process ends before it answers (its log says why)."""
+    import drivecore
+
+    from hil.bench.firmware_config import RunVariant, firmware_config, write_config_file
+    fw = drivecore.load("f32")
+    sc = load_scenario(scenario)
+    log = Path(log)
+    log.parent.mkdir(parents=True, exist_ok=True)
+    args = ["--sync-watchdog-ms", "0"]
+    if store is not None:     # it boots with what the store holds (the defaults if nothing)
+        args += ["--store", str(store)]
+    else:
+        config = write_config_file(fw, firmware_config(fw, sc, RunVariant("console")),
+                                   log.with_suffix(".config"))
+        args += ["--config", str(config)]
+    bench = BootBench(flash, log=log, image_args=args)
+    try:
+        bench.power_on()
+        bench.start_plant(speed=speed, reply_timeout_s=reply_timeout_s, scenario=scenario)
+        bench.await_answer()
+    except BaseException:
+        bench.close()
+        raise
+    return bench

@@ -39,12 +39,9 @@ def service_key_path() -> Path:
 
 @contextmanager
 def bench_bus(flash_file: Path) -> Iterator[can.BusABC]:
-    from hil.bench.boot_bench import BootBench
+    from hil.bench.boot_bench import powered_drive
     with tempfile.TemporaryDirectory(prefix="hdc-flash-") as tmp:
-        with BootBench(flash_file, log=Path(tmp) / "boot.log",
-                       image_args=["--sync-watchdog-ms", "0"]) as bench:
-            bench.power_on()
-            bench.start_plant()
+        with powered_drive(flash_file, log=Path(tmp) / "boot.log") as bench:
             yield bench.connect()
 
 

@@ -21,6 +21,8 @@ from pathlib import Path
 
 from . import image, keys
 
+# the native drive as `make native-images` signs it: what a new flash file starts from
+NATIVE_IMAGE = Path(__file__).resolve().parents[2] / "build" / "native" / "drive.hdcimg"
 FLASH_BASE = 0x08000000
 FLASH_BYTES = 0x80000            # 512 KiB: 256 pages of 2 KiB, as hdc-boot opens it
 PAGE_BYTES = 2048

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import logging
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, cast
@@ -37,6 +38,12 @@ from udsoncan.connections import BaseConnection, IsoTPSocketConnection, PythonIs
 from udsoncan.typing import ClientConfig
 
 from . import dids, security
+
+# udsoncan and can-isotp log every timeout and refusal as a warning; the flasher reports each
+# as a FlashError that names the step, so by default they are not printed twice (Python's
+# last-resort handler). An application that configures logging still gets them.
+for _name in ("UdsClient", "Connection", "isotp"):
+    logging.getLogger(_name).addHandler(logging.NullHandler())
 
 PADDING = 0xAA
 REQUEST_TIMEOUT_S = 30.0

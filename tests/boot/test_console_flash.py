@@ -9,7 +9,7 @@ from pathlib import Path
 
 from hil.scenario import DEFAULT_SCENARIO
 from host.connection import Connection
-from host.console import Console
+from host.console import Console, main
 from host.flash import image
 
 from .process_bench import DRIVE_ARGS, BootBench, image_path, write_factory
@@ -64,3 +64,30 @@ def test_a_refused_image_fails_the_command_and_the_old_image_runs_on(tmp_path: P
     text = out.getvalue()
     # refused on the host before anything was sent: the hash does not match the signed header
     assert "flash failed at preflight" in text and "SHA-256" in text, text
+
+
+def test_hdcon_boot_flash_runs_the_loopback_drive_under_its_bootloader_and_flashes_it(
+        tmp_path: Path, capfd) -> None:
+    """`hdcon --interface loopback --boot-flash FILE`: a new flash file gets the factory image
+    in slot A; `flash` updates the drive to slot B, which confirms itself; the next console on
+    the same file boots the new image (what a power-on decides is read from the file)."""
+    flash, store = tmp_path / "drive_flash.bin", tmp_path / "store.bin"
+    base = ["--interface", "loopback", "--boot-flash", str(flash), "--store", str(store)]
+    assert main([*base, "flash", str(image_path("drive_n1"))]) == 0
+    captured = capfd.readouterr()
+    out = captured.out + captured.err
+    assert "loopback bench with bootloader" in captured.err      # the banner
+    assert "drive: 1.0.0, confirmed in slot A" in out        # the factory image, from make
+    assert "confirmed: 1.1.0+drive in slot B" in out, out
+    decided = BootBench(flash, log=tmp_path / "decide.log").decide()
+    assert decided["boot"] == "B", decided
+    assert main([*base, "status"]) == 0                        # the new image answers
+    assert "IDLE" in capfd.readouterr().out
+
+
+def test_flash_on_the_in_process_loopback_says_how_to_get_a_bootloader(tmp_path: Path,
+                                                                       capfd) -> None:
+    assert main(["--interface", "loopback", "--store", str(tmp_path / "store.bin"),
+                 "flash", str(image_path("drive_n1"))]) != 0
+    err = capfd.readouterr()
+    assert "--boot-flash FLASH_FILE" in err.out + err.err
