@@ -159,6 +159,7 @@ static hdc_boot_slot running_slot(const hdc_app_uds *app)
 bool hdc_app_uds_cycle_taken(hdc_app_uds *app)
 {
     hdc_boot_slot slot;
+    hdc_boot_slot other;
     hdc_boot_state_record *rec;
     if ((app == NULL) || app->confirm_done || (app->cfg.confirm_cycles == 0U) ||
         (app->cfg.flash == NULL)) {
@@ -179,6 +180,17 @@ bool hdc_app_uds_cycle_taken(hdc_app_uds *app)
     if (app->confirm_result == (int)HDC_FLASH_OK) {
         rec->slot[slot].marks = (uint8_t)(rec->slot[slot].marks | (uint8_t)HDC_BOOT_STATE_MARK_CONFIRMED);
         rec->run_state = (uint8_t)HDC_BOOT_RUN_CONFIRMED;
+        /* the confirmed slot is now the one to keep (the newest confirmed candidate), so
+         * a download goes to the other: what the next power-on's decision says (FD00 must
+         * not keep naming the slot that was on trial) */
+        if (slot == HDC_BOOT_SLOT_A) {
+            other = HDC_BOOT_SLOT_B;
+            rec->target_slot = 1U;
+        } else {
+            other = HDC_BOOT_SLOT_A;
+            rec->target_slot = 0U;
+        }
+        rec->target_base = hdc_boot_map_slot_base(other);
     }
     return true;
 }

@@ -164,6 +164,9 @@ def test_the_confirm_mark_is_written_once_after_1000_taken_cycles(boot, medium, 
     assert state.state == dids.RunState.CONFIRMED and state.slot("B").confirmed
     nxt = bootcore.Bootloader(boot, medium, keyset)
     assert nxt.boot == 1 and nxt.decision.rule == boot.lib.HDC_BOOT_RULE_CONFIRMED
+    # where the next download goes moved with the confirm: B is now the slot to keep, so A,
+    # what the bootloader itself decides from the flash (it was B, the slot on trial)
+    assert state.target == "AB"[nxt.target] == "A"
 
 
 def test_an_image_that_never_confirms_is_rolled_back(boot, medium, keyset) -> None:
