@@ -39,9 +39,13 @@ def service_key_path() -> Path:
 
 @contextmanager
 def bench_bus(flash_file: Path) -> Iterator[can.BusABC]:
-    from hil.bench.boot_bench import powered_drive
+    from hil.bench.boot_bench import BootBenchError, powered_drive
     with tempfile.TemporaryDirectory(prefix="hdc-flash-") as tmp:
-        with powered_drive(flash_file, log=Path(tmp) / "boot.log") as bench:
+        try:
+            bench = powered_drive(flash_file, log=Path(tmp) / "boot.log")
+        except BootBenchError as e:
+            raise OSError(f"the bench's drive did not start: {e}") from e
+        with bench:
             yield bench.connect()
 
 
@@ -92,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     except FlashError as e:
         print(f"flash failed: {e}", file=sys.stderr)
         return 1
-    except (can.CanError, OSError) as e:
-        print(f"error: the CAN bus: {e}", file=sys.stderr)
+    except (can.CanError, OSError) as e:   # the messages say which bus and what to check
+        print(f"error: {e}", file=sys.stderr)
         return 2
     report(result, sys.stdout)
     return 0
