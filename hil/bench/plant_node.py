@@ -199,9 +199,6 @@ def main(argv: list[str] | None = None) -> int:
                         help="at most this many times real time (default 1.0)")
     parser.add_argument("--reply-timeout", type=float, default=0.05,
                         help="seconds to wait for each TORQUE_CMD")
-    parser.add_argument("--host-paced", action="store_true",
-                        help="while the host sends set-points, wait (up to --reply-timeout) "
-                             "for each task period's before its task cycle runs")
     args = parser.parse_args(argv)
     try:
         bus = can.Bus(interface=args.interface, channel=args.channel)
@@ -209,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_node: cannot open {args.interface} {args.channel}: {e}", file=sys.stderr)
         return 2
     node = PlantNode(load_scenario_for("python -m hil.bench.plant_node", args.scenario), bus, speed=args.speed,
-                     reply_timeout_s=args.reply_timeout, host_paced=args.host_paced)
+                     reply_timeout_s=args.reply_timeout)
     print(f"bench_node: plant on {args.interface} {args.channel}, joint period "
           f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time", file=sys.stderr, flush=True)
     try:
