@@ -17,12 +17,12 @@ import cffi
 import pytest
 from udsoncan.client import Client
 from udsoncan.connections import PythonIsoTpConnection
-from udsoncan.exceptions import NegativeResponseException
 
 from host.flash import dids, image, keys
 
 from . import bootcore
-from .uds_pump import FramePump, Logged, expect_silence, new_channel, raw_request, uds_tester
+from .uds_pump import (FramePump, Logged, expect_silence, new_channel, raw_request, refusal_code,
+                       uds_tester)
 
 OLD, NEW = "1.0.0", "1.1.0"
 BOOT_VERSION = b"hdc-boot 1.0.0 test"
@@ -111,9 +111,7 @@ class Bench:
     channel: str
 
     def nrc(self, fn: Callable[[], Any]) -> int:
-        with pytest.raises(NegativeResponseException) as e:
-            fn()
-        return int(e.value.response.code)
+        return refusal_code(fn)
 
 
 @contextmanager

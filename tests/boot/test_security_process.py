@@ -15,14 +15,12 @@ from udsoncan.exceptions import NegativeResponseException
 from host.flash import dids, keys, security
 
 from .process_bench import BootBench, FlashError, client_for, flasher_for, images, write_factory
+from .uds_pump import refusal_code
 
 S3_S = 5.0                      # the server's S3 (uds_server.h): waited out, never asserted
 
 
-def nrc(call) -> int:           # type: ignore[no-untyped-def]
-    with pytest.raises(NegativeResponseException) as e:
-        call()
-    return int(e.value.response.code)
+nrc = refusal_code
 
 
 def test_security_access_guards_erase_and_download(tmp_path: Path) -> None:

@@ -21,12 +21,12 @@ from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
 from udsoncan import MemoryLocation
 from udsoncan.client import Client
 from udsoncan.connections import PythonIsoTpConnection
-from udsoncan.exceptions import NegativeResponseException
 
 from host.flash import dids, image, security
 
 from . import bootcore
-from .uds_pump import FramePump, Logged, expect_silence, new_channel, raw_request, uds_tester
+from .uds_pump import (FramePump, Logged, expect_silence, new_channel, raw_request, refusal_code,
+                       uds_tester)
 
 ERASE, CHECK = 0xFF00, 0xFF01
 SLOT_A, SLOT_B = bootcore.SLOT_BASE[0], bootcore.SLOT_BASE[1]
@@ -105,9 +105,7 @@ class Bench:
     channel: str
 
     def nrc(self, fn: Callable[[], Any]) -> int:
-        with pytest.raises(NegativeResponseException) as e:
-            fn()
-        return int(e.value.response.code)
+        return refusal_code(fn)
 
 
 @contextmanager

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import can
+import pytest
 import udsoncan
 from udsoncan.client import Client
 from udsoncan.connections import PythonIsoTpConnection
@@ -190,5 +191,8 @@ def expect_silence(conn: PythonIsoTpConnection, payload: bytes, pump: FramePump)
     assert conn.wait_frame(timeout=0.05, exception=False) is None
 
 
-def nrc_of(exc: udsoncan.exceptions.NegativeResponseException) -> int:
-    return int(exc.response.code)
+def refusal_code(call: Callable[[], Any]) -> int:
+    """The NRC of the negative response `call` must get (the test fails if it gets none)."""
+    with pytest.raises(udsoncan.exceptions.NegativeResponseException) as e:
+        call()
+    return int(e.value.response.code)
