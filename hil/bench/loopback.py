@@ -38,14 +38,18 @@ class StoreError(RuntimeError):
 
 class LoopbackBench:
     def __init__(self, *, scenario: Path = DEFAULT_SCENARIO, store_path: Path | None = None,
-                 speed: float = 1.0, with_plant: bool = True) -> None:
-        """with_plant=False: only the drive; the caller brings its own plant on connect()."""
+                 speed: float = 1.0, with_plant: bool = True, host_paced: bool = True) -> None:
+        """with_plant=False: only the drive; the caller brings its own plant on connect().
+        host_paced (the default): during a run each task cycle waits for the host's set-point
+        of its period (PlantNode), so a console thread that a busy desktop delays pauses the
+        emulated world instead of handing the drive a late step."""
         self.fw = drivecore.load("f32")
         self.channel = f"hdc-loopback-{next(_channels)}"
         self.scenario = load_scenario(scenario)
         self.store_path = store_path
         self.speed = speed
         self.with_plant = with_plant
+        self.host_paced = host_paced
         self._buses: list[can.BusABC] = []
         self._flash_file: Any = None
         self.drive: InProcessDrive | None = None
@@ -79,7 +83,8 @@ class LoopbackBench:
                                     report_tick_time=True).start()
         if self.with_plant:
             self.node = PlantNode(self.scenario, self._bus(), speed=self.speed,
-                                  reply_timeout_s=REPLY_TIMEOUT_S).start()
+                                  reply_timeout_s=REPLY_TIMEOUT_S,
+                                  host_paced=self.host_paced).start()
         return self
 
     def connect(self) -> can.BusABC:

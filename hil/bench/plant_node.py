@@ -8,11 +8,14 @@ k the joint measurements (and in task cycles the force reading), then SYNC(k); i
 TORQUE_CMD(k) and integrates one joint period with it. It is paced: never faster than
 `speed` x real time, slower when the machine cannot keep up (every cycle still waits for its
 torque, so the results do not depend on the pace). Set-points and commands come from the host.
-With `host_paced` the node also waits, before each task cycle, for the host's TASK_SETPOINT of
-that task period while the host is sending them (a host that answers the drive's clock, as
-host.task_runner does): a paused world for the host too, so a test's result does not depend
-on whether the host's thread ran in time on a loaded machine (NodeStats.host_late counts the
-task cycles that went on without one, after reply_timeout_s).
+With `host_paced` the node also waits, before each task cycle k of a run, for the host's
+TASK_SETPOINT of that task period (one whose `cycle` is in k - joint_ratio + 1 .. k: a host
+that answers the drive's clock, as host.task_runner does, sends it half a period ahead): a
+paused world for the host too, so what a run measures does not depend on whether the host's
+thread ran in time on a loaded machine. It waits only while the drive reports RUNNING and the
+host streams set-points: a DRIVE_COMMAND or EMERGENCY_STOP from the host (the DISARM that ends
+a run, a stop) ends the wait at once, and a host that sends none within reply_timeout_s is no
+longer waited for until it sends one again (NodeStats.host_late counts those task cycles).
 
 The emulated brakes hold the arm unless the drive reports RUNNING. When the drive drops back
 to IDLE after a run, the bench puts the arm back at the task's start pose (an operator
@@ -70,10 +73,16 @@ class PlantNode:
         self.reply_timeout_s = reply_timeout_s
         self.proto = Protocol()
         self._torque_id = self.proto.message("TORQUE_CMD").frame_id
-        self._setpoint_id = self.proto.message("TASK_SETPOINT").frame_id
+        setpoint = self.proto.layout("TASK_SETPOINT")
+        self._setpoint_id = setpoint.frame_id
+        self._setpoint_unpack = setpoint.unpack
+        self._setpoint_cycle_at = setpoint.index["cycle"]
+        self._command_ids = {self.proto.message(n).frame_id
+                             for n in ("DRIVE_COMMAND", "EMERGENCY_STOP")}
         self.host_paced = host_paced
-        self._setpoint_seen = False   # a TASK_SETPOINT went by since the last task cycle
-        self._host_active = False     # ... and one in the period before: the host is sending
+        self._setpoint_cycle: int | None = None   # `cycle` of the last TASK_SETPOINT heard
+        self._host_streaming = False  # set-points come during this run: wait for each period's
+        self._host_ended_run = False  # a host command since the drive went RUNNING
         self.tj = scenario.controller.joint_period
         self.ratio = scenario.controller.joint_ratio
         self.plant = ContactPlant.from_scenario(scenario)
@@ -121,22 +130,37 @@ class PlantNode:
         """The next frame before `deadline` (None when time is up), noting a host set-point."""
         remaining = deadline - time.monotonic()
         msg = self.bus.recv(timeout=remaining) if remaining > 0 else None
-        if msg is not None and msg.arbitration_id == self._setpoint_id:
-            self._setpoint_seen = True
+        if msg is None:
+            return None
+        if msg.arbitration_id == self._setpoint_id and len(msg.data) == 8:
+            # its cycle only (no E2E check: the plant paces on it, the drive judges it)
+            self._setpoint_cycle = int(self._setpoint_unpack(bytes(msg.data))[
+                self._setpoint_cycle_at])
+            self._host_streaming = (self.stats.drive_state == RUNNING
+                                    and not self._host_ended_run)
+        elif msg.arbitration_id in self._command_ids:
+            # the host ends the run (DISARM) or stops the drive: a set-point still in flight
+            # must not make the node wait again before the drive's answer shows it
+            self._host_ended_run, self._host_streaming = True, False
         return msg
 
-    def _await_setpoint(self) -> None:
-        """host_paced: the host's set-point of this task period before the task cycle runs,
-        while the host sends them (one came in the last period); a host that sends none (no
-        task running) is not waited for."""
-        if self._host_active:
-            deadline = time.monotonic() + self.reply_timeout_s
-            while not self._setpoint_seen and self._next_frame(deadline) is not None:
-                pass
-            if not self._setpoint_seen:
-                self.stats.host_late += 1
-        self._host_active = self._setpoint_seen
-        self._setpoint_seen = False
+    def _has_setpoint_for(self, cycle: int) -> bool:
+        """A set-point of the task period that task cycle `cycle` opens has been heard."""
+        n = self._setpoint_cycle
+        return n is not None and (cycle - n) % SYNC_MODULUS < self.ratio
+
+    def _await_setpoint(self, cycle: int) -> None:
+        """host_paced: the host's set-point for task cycle `cycle` before it runs, while the
+        drive is RUNNING and the host streams set-points; see the module's docstring."""
+        if not (self._host_streaming and self.stats.drive_state == RUNNING):
+            return
+        deadline = time.monotonic() + self.reply_timeout_s
+        while (self._host_streaming and not self._has_setpoint_for(cycle)
+               and self._next_frame(deadline) is not None):
+            pass
+        if self._host_streaming and not self._has_setpoint_for(cycle):
+            self.stats.host_late += 1
+            self._host_streaming = False   # until the host sends one again
 
     def run(self) -> None:
         wall0 = start = time.monotonic()
@@ -147,7 +171,7 @@ class PlantNode:
             m = self.plant.measure()
             if cycle % self.ratio == 0:
                 if self.host_paced:
-                    self._await_setpoint()
+                    self._await_setpoint(cycle)
                 self._send("FORCE_MEAS", {"fx": float(m.force[0]), "fy": float(m.force[1])})
             self._send("JOINT1_MEAS", {"position": float(m.q[0]), "velocity": float(m.qdot[0])})
             self._send("JOINT2_MEAS", {"position": float(m.q[1]), "velocity": float(m.qdot[1])})
@@ -180,6 +204,7 @@ class PlantNode:
         if state == RUNNING and not self._was_running:
             self.stats.runs += 1
             self._was_running = True
+            self._host_ended_run = False
         elif state == IDLE and self._was_running:
             self._was_running = False
             self.rehome()
@@ -198,7 +223,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speed", type=float, default=1.0,
                         help="at most this many times real time (default 1.0)")
     parser.add_argument("--reply-timeout", type=float, default=0.05,
-                        help="seconds to wait for each TORQUE_CMD")
+                        help="seconds to wait for each TORQUE_CMD (and with --host-paced for "
+                             "each set-point)")
+    parser.add_argument("--host-paced", action="store_true",
+                        help="during a run, wait before each task cycle for the host's "
+                             "set-point of its period (a late host pauses the world)")
     args = parser.parse_args(argv)
     try:
         bus = can.Bus(interface=args.interface, channel=args.channel)
@@ -206,9 +235,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_node: cannot open {args.interface} {args.channel}: {e}", file=sys.stderr)
         return 2
     node = PlantNode(load_scenario_for("python -m hil.bench.plant_node", args.scenario), bus, speed=args.speed,
-                     reply_timeout_s=args.reply_timeout)
+                     reply_timeout_s=args.reply_timeout, host_paced=args.host_paced)
     print(f"bench_node: plant on {args.interface} {args.channel}, joint period "
-          f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time", file=sys.stderr, flush=True)
+          f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time"
+          + (", host-paced" if args.host_paced else ""), file=sys.stderr, flush=True)
     try:
         node.run()
     except KeyboardInterrupt:
@@ -217,7 +247,9 @@ def main(argv: list[str] | None = None) -> int:
         bus.shutdown()
         s = node.stats
         print(f"bench_node: {s.cycles} cycles, {s.lost_torques} torques lost, {s.runs} runs, "
-              f"real-time factor {s.real_time_factor:.2f}", file=sys.stderr)
+              f"real-time factor {s.real_time_factor:.2f}"
+              + (f", {s.host_late} task cycles without the host's set-point"
+                 if args.host_paced else ""), file=sys.stderr)
     return 0
 
 
