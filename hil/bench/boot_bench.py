@@ -207,11 +207,13 @@ class BootBench:
         return bus
 
     def start_plant(self, *, speed: float = 50.0, reply_timeout_s: float = 0.05,
-                    scenario: Path = DEFAULT_SCENARIO) -> PlantNode:
-        """The emulated arm and cycle master on the bus: SYNC, joint and force frames."""
+                    scenario: Path = DEFAULT_SCENARIO, host_paced: bool = False) -> PlantNode:
+        """The emulated arm and cycle master on the bus: SYNC, joint and force frames
+        (host_paced: a run's task cycles wait for the host's set-points, PlantNode)."""
         if self.plant is None:
             self.plant = PlantNode(load_scenario(scenario), self.connect(), speed=speed,
-                                   reply_timeout_s=reply_timeout_s).start()
+                                   reply_timeout_s=reply_timeout_s,
+                                   host_paced=host_paced).start()
         return self.plant
 
     def stop_plant(self) -> None:
@@ -305,7 +307,8 @@ def powered_drive(flash: Path, *, log: Path, scenario: Path = DEFAULT_SCENARIO,
     bench = BootBench(flash, log=log, image_args=args)
     try:
         bench.power_on()
-        bench.start_plant(speed=speed, reply_timeout_s=reply_timeout_s, scenario=scenario)
+        bench.start_plant(speed=speed, reply_timeout_s=reply_timeout_s, scenario=scenario,
+                          host_paced=True)   # the host is a console: see LoopbackBench
         bench.await_answer()
     except BaseException:
         bench.close()

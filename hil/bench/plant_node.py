@@ -14,8 +14,9 @@ that answers the drive's clock, as host.task_runner does, sends it half a period
 paused world for the host too, so what a run measures does not depend on whether the host's
 thread ran in time on a loaded machine. It waits only while the drive reports RUNNING and the
 host streams set-points: a DRIVE_COMMAND or EMERGENCY_STOP from the host (the DISARM that ends
-a run, a stop) ends the wait at once, and a host that sends none within reply_timeout_s is no
-longer waited for until it sends one again (NodeStats.host_late counts those task cycles).
+a run, a stop) ends the wait at once, and a host that sends none within setpoint_timeout_s
+(default: reply_timeout_s) is no longer waited for until it sends one again (NodeStats.host_late
+counts those task cycles).
 
 The emulated brakes hold the arm unless the drive reports RUNNING. When the drive drops back
 to IDLE after a run, the bench puts the arm back at the task's start pose (an operator
@@ -64,7 +65,8 @@ class PlantNode:
     """The plant side of the bus, in its own thread (start/stop) or in the caller's (run)."""
 
     def __init__(self, scenario: Scenario, bus: can.BusABC, *, speed: float = 1.0,
-                 reply_timeout_s: float = 0.05, host_paced: bool = False) -> None:
+                 reply_timeout_s: float = 0.05, host_paced: bool = False,
+                 setpoint_timeout_s: float | None = None) -> None:
         if not speed > 0:
             raise ValueError("speed must be > 0 (1.0 = real time)")
         self.scenario = scenario
@@ -80,6 +82,7 @@ class PlantNode:
         self._command_ids = {self.proto.message(n).frame_id
                              for n in ("DRIVE_COMMAND", "EMERGENCY_STOP")}
         self.host_paced = host_paced
+        self.setpoint_timeout_s = reply_timeout_s if setpoint_timeout_s is None else setpoint_timeout_s
         self._setpoint_cycle: int | None = None   # `cycle` of the last TASK_SETPOINT heard
         self._host_streaming = False  # set-points come during this run: wait for each period's
         self._host_ended_run = False  # a host command since the drive went RUNNING
@@ -154,7 +157,7 @@ class PlantNode:
         drive is RUNNING and the host streams set-points; see the module's docstring."""
         if not (self._host_streaming and self.stats.drive_state == RUNNING):
             return
-        deadline = time.monotonic() + self.reply_timeout_s
+        deadline = time.monotonic() + self.setpoint_timeout_s
         while (self._host_streaming and not self._has_setpoint_for(cycle)
                and self._next_frame(deadline) is not None):
             pass
@@ -223,11 +226,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speed", type=float, default=1.0,
                         help="at most this many times real time (default 1.0)")
     parser.add_argument("--reply-timeout", type=float, default=0.05,
-                        help="seconds to wait for each TORQUE_CMD (and with --host-paced for "
-                             "each set-point)")
+                        help="seconds to wait for each TORQUE_CMD")
     parser.add_argument("--host-paced", action="store_true",
                         help="during a run, wait before each task cycle for the host's "
                              "set-point of its period (a late host pauses the world)")
+    parser.add_argument("--setpoint-timeout", type=float, default=None,
+                        help="with --host-paced: seconds to wait for a set-point before the "
+                             "host counts as gone (default: --reply-timeout)")
     args = parser.parse_args(argv)
     try:
         bus = can.Bus(interface=args.interface, channel=args.channel)
@@ -235,7 +240,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_node: cannot open {args.interface} {args.channel}: {e}", file=sys.stderr)
         return 2
     node = PlantNode(load_scenario_for("python -m hil.bench.plant_node", args.scenario), bus, speed=args.speed,
-                     reply_timeout_s=args.reply_timeout, host_paced=args.host_paced)
+                     reply_timeout_s=args.reply_timeout, host_paced=args.host_paced,
+                     setpoint_timeout_s=args.setpoint_timeout)
     print(f"bench_node: plant on {args.interface} {args.channel}, joint period "
           f"{node.tj * 1e3:.1f} ms, at most {args.speed:g}x real time"
           + (", host-paced" if args.host_paced else ""), file=sys.stderr, flush=True)

@@ -48,12 +48,12 @@ def await_frame(channel: str, frame_id: int, procs: dict[str, NodeProcess],
                          f"{[p.log.name for p in procs.values()]}")
 
 
-def plant_node(channel: str, log: Path, *, host_paced: bool = False,
-               reply_timeout_s: float = 0.5) -> NodeProcess:
-    """The bench's plant as the cycle master on `channel` (hil.bench.plant_node). host_paced:
-    during a run each task cycle waits (up to reply_timeout_s) for the host's set-point of its
-    period, so what a run measures does not depend on the host's thread being on time in a
-    loaded VM."""
+def plant_node(channel: str, log: Path) -> NodeProcess:
+    """The bench's plant as the cycle master on `channel` (hil.bench.plant_node), host-paced:
+    during a run each task cycle waits (up to 10 s) for the console's set-point of its period,
+    so what a run measures does not depend on the console's thread being on time in a loaded
+    VM (CI saw the force step settle in 4 samples, not 3, when a set-point came a task period
+    late; tests/bench/test_host_paced.py)."""
     return NodeProcess([sys.executable, "-m", "hil.bench.plant_node", "--interface", "socketcan",
-                        "--channel", channel, "--reply-timeout", str(reply_timeout_s),
-                        *(["--host-paced"] if host_paced else [])], log)
+                        "--channel", channel, "--reply-timeout", "0.5", "--host-paced",
+                        "--setpoint-timeout", "10"], log)

@@ -34,11 +34,7 @@ def test_the_console_session_against_hdc_drive_on_vcan(channel: str, tmp_path: P
         pytest.fail(f"the vcan console session cannot run: {why}")
     store = tmp_path / "drive_store.bin"
     procs = {"drive": _drive(channel, store, tmp_path / "drive.log")}
-    # host-paced: the settle counts of `run` must not depend on when the console's set-point
-    # gets through the VM in time (CI saw the force step settle in 4 samples, not 3, when a
-    # set-point came a task period late; tests/bench/test_host_paced.py)
-    procs["plant"] = plant_node(channel, tmp_path / "plant.log", host_paced=True,
-                                reply_timeout_s=5.0)
+    procs["plant"] = plant_node(channel, tmp_path / "plant.log")
     # the console's connect waits only 3 s for a DRIVE_STATUS: start it once they flow
     await_frame(channel, STATUS_ID, procs)
     args = ["--interface", "socketcan", "--channel", channel]
