@@ -18,8 +18,9 @@ from host.bus_log import decode_messages
 from host.drive_client import DriveClient
 from host.run_summary import summarize
 from host.task_runner import TaskRunner
+from protocol.dbc import load_database
 
-SETPOINT_ID = 0x210
+SETPOINT_ID = load_database().get_message_by_name("TASK_SETPOINT").frame_id
 LATE_S = 0.04    # four task periods of real time
 
 
