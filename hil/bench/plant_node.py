@@ -77,12 +77,14 @@ class PlantNode:
         self._torque_id = self.proto.message("TORQUE_CMD").frame_id
         setpoint = self.proto.layout("TASK_SETPOINT")
         self._setpoint_id = setpoint.frame_id
+        self._setpoint_length = self.proto.message("TASK_SETPOINT").length
         self._setpoint_unpack = setpoint.unpack
         self._setpoint_cycle_at = setpoint.index["cycle"]
         self._command_ids = {self.proto.message(n).frame_id
                              for n in ("DRIVE_COMMAND", "EMERGENCY_STOP")}
         self.host_paced = host_paced
-        self.setpoint_timeout_s = reply_timeout_s if setpoint_timeout_s is None else setpoint_timeout_s
+        self.setpoint_timeout_s = (reply_timeout_s if setpoint_timeout_s is None
+                                   else setpoint_timeout_s)
         self._setpoint_cycle: int | None = None   # `cycle` of the last TASK_SETPOINT heard
         self._host_streaming = False  # set-points come during this run: wait for each period's
         self._host_ended_run = False  # a host command since the drive went RUNNING
@@ -135,7 +137,8 @@ class PlantNode:
         msg = self.bus.recv(timeout=remaining) if remaining > 0 else None
         if msg is None:
             return None
-        if msg.arbitration_id == self._setpoint_id and len(msg.data) == 8:
+        if (msg.arbitration_id == self._setpoint_id
+                and len(msg.data) == self._setpoint_length):
             # its cycle only (no E2E check: the plant paces on it, the drive judges it)
             self._setpoint_cycle = int(self._setpoint_unpack(bytes(msg.data))[
                 self._setpoint_cycle_at])

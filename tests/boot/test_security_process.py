@@ -20,8 +20,6 @@ from .uds_pump import refusal_code
 S3_S = 5.0                      # the server's S3 (uds_server.h): waited out, never asserted
 
 
-nrc = refusal_code
-
 
 def test_security_access_guards_erase_and_download(tmp_path: Path) -> None:
     flash = tmp_path / "flash.bin"
@@ -61,14 +59,15 @@ def test_security_access_guards_erase_and_download(tmp_path: Path) -> None:
             f.enter_programming()
             seed2 = bytes(client.request_seed(1).service_data.seed)
             assert seed2 != seed1
-            assert nrc(lambda: client.send_key(2, key1)) == 0x35
+            assert refusal_code(lambda: client.send_key(2, key1)) == 0x35
             # three wrong keys in a row: 0x35, 0x35, 0x36, then no seed (0x37)
             client.send_key(2, security.unlock_key(service, 1, bytes(client.request_seed(1).service_data.seed)))
             f.enter_programming()                      # relock, counter back to zero
             for expected in (0x35, 0x35, 0x36):
                 seed = bytes(client.request_seed(1).service_data.seed)
-                assert nrc(lambda: client.send_key(2, security.unlock_key(rogue, 1, seed))) == expected
-            assert nrc(lambda: client.request_seed(1)) == 0x37
+                forged = security.unlock_key(rogue, 1, seed)
+                assert refusal_code(lambda: client.send_key(2, forged)) == expected
+            assert refusal_code(lambda: client.request_seed(1)) == 0x37
             with pytest.raises(FlashError) as e:
                 f.request_download(base, len(new))
             assert e.value.nrc == 0x33
